@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(sootfit VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every dependency is a Debian package; tools/setup.sh installs them all.
+# A missing one stops configuration with the name of the package to install.
+macro(sootfit_require name debian_package)
+  find_package(${name} ${ARGN})
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR
+      "sootfit needs ${name}: install the Debian package '${debian_package}' "
+      "(or run tools/setup.sh, which installs every dependency).")
+  endif()
+endmacro()
+
+sootfit_require(Eigen3 libeigen3-dev 3.4 NO_MODULE)
+sootfit_require(Ceres libceres-dev)
+sootfit_require(NLopt libnlopt-cxx-dev)
+sootfit_require(HDF5 libhdf5-dev COMPONENTS C CXX)
+sootfit_require(GTest libgtest-dev)
+sootfit_require(nlohmann_json nlohmann-json3-dev)
+sootfit_require(CLI11 libcli11-dev CONFIG)
+
+set(SOOTFIT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# The library: every layer under src/ except the command-line front end.
+file(GLOB_RECURSE SOOTFIT_LIB_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/src/core/*.cpp ${CMAKE_SOURCE_DIR}/src/dem/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/io/*.cpp ${CMAKE_SOURCE_DIR}/src/afm/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/fit/*.cpp)
+add_library(sootfit_lib STATIC ${SOOTFIT_LIB_SOURCES})
+target_include_directories(sootfit_lib PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_compile_options(sootfit_lib PRIVATE ${SOOTFIT_WARNINGS})
+target_link_libraries(sootfit_lib PUBLIC
+  Eigen3::Eigen Ceres::ceres NLopt::nlopt HDF5::HDF5 nlohmann_json::nlohmann_json)
+set_target_properties(sootfit_lib PROPERTIES OUTPUT_NAME sootfit)
+
+file(GLOB_RECURSE SOOTFIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(sootfit ${SOOTFIT_CLI_SOURCES})
+target_compile_options(sootfit PRIVATE ${SOOTFIT_WARNINGS})
+target_link_libraries(sootfit PRIVATE sootfit_lib CLI11::CLI11)
+
+# Tests: one GoogleTest binary, every test registered with CTest.
+enable_testing()
+include(GoogleTest)
+file(GLOB_RECURSE SOOTFIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+add_executable(sootfit_tests ${SOOTFIT_TEST_SOURCES})
+target_link_libraries(sootfit_tests PRIVATE sootfit_lib GTest::gtest GTest::gtest_main)
+target_compile_definitions(sootfit_tests PRIVATE
+  SOOTFIT_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  SOOTFIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  SOOTFIT_EXE="$<TARGET_FILE:sootfit>")
+add_dependencies(sootfit_tests sootfit)
+gtest_discover_tests(sootfit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
