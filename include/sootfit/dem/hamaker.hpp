@@ -1,0 +1,33 @@
+#pragma once
+// Van der Waals (Hamaker) attraction between equal spheres and between a
+// sphere and a plane, with the full geometric formulas and the gap saturated
+// at h0 (physics.md section 5).
+namespace sootfit::dem {
+
+// Sphere-sphere potential U(h) of two spheres of radius R at surface gap h.
+double sphere_sphere_potential(double A_J, double R_m, double h_m);
+// Magnitude of the attractive force, dU/dh (positive), N.
+double sphere_sphere_attraction(double A_J, double R_m, double h_m);
+// Sphere-plane potential and attraction magnitude at gap h.
+double sphere_plane_potential(double A_J, double R_m, double h_m);
+double sphere_plane_attraction(double A_J, double R_m, double h_m);
+
+enum class HamakerGeometry { SphereSphere, SpherePlane };
+
+// A Hamaker interaction of one pair kind: constant A, saturation gap h0 (the
+// force is constant for h < h0), and a cut-off gap beyond which it is zero.
+struct HamakerLaw {
+  double A_J = 0.0;
+  double h0_m = 1e-9;
+  double cutoff_gap_m = 14e-9;
+  HamakerGeometry geometry = HamakerGeometry::SphereSphere;
+
+  bool enabled() const { return A_J > 0.0; }
+  // Attraction magnitude at gap h for spheres of radius R (zero beyond the cut-off).
+  double attraction(double R_m, double h_m) const;
+  // Potential consistent with attraction() inside the cut-off: U(h) for h >= h0,
+  // continued linearly below h0.
+  double potential(double R_m, double h_m) const;
+};
+
+}  // namespace sootfit::dem

@@ -1,0 +1,62 @@
+#pragma once
+// The two neck models behind NeckModel (see necks.hpp).
+#include <array>
+
+#include "sootfit/dem/necks.hpp"
+
+namespace sootfit::dem {
+
+// The published model: each neck is a contact (contact_law.hpp) without
+// Coulomb limits whose normal spring acts in tension and compression about
+// |d| = 2R. Stored energy E = 1/2 (k_n xi_n^2 H(xi_n) + k_t |xi_t|^2 +
+// k_r |xi_r|^2 + k_o xi_o^2), xi_n = |d| - 2R.
+class BondedContactNecks final : public NeckModel {
+ public:
+  BondedContactNecks(const ContactParams& params, std::vector<Neck> necks, double radius_m);
+  void add_forces(ParticleState& state, double hist_dt) override;
+  double potential_energy(const ParticleState& state) const override;
+  bool needs_orientation() const override { return false; }
+  std::string name() const override { return "bonded_contact"; }
+
+ private:
+  template <class M>
+  void add_forces_impl(ParticleState& state, double hist_dt);
+  void erase_model_data(std::size_t k) override;
+
+  ContactParams params_;
+  double radius_;
+  std::vector<ContactHistory> history_;
+};
+
+// The seed's model: five material points per particle (the contact point and
+// +-R e1, +-R e2), joined pairwise by linear springs of stiffness k and
+// dashpots gamma along each spring. Side springs rest at 2R; the centre
+// spring is a vector spring of rest length 0. Points are stored in each
+// particle's body frame, so they stay exactly rigid with it.
+class ConnectorSpringNecks final : public NeckModel {
+ public:
+  static constexpr int kSprings = 5;
+
+  ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std::vector<Neck> necks,
+                       const ParticleState& state, double radius_m);
+  void add_forces(ParticleState& state, double hist_dt) override;
+  double potential_energy(const ParticleState& state) const override;
+  bool needs_orientation() const override { return true; }
+  std::string name() const override { return "connector_springs"; }
+
+ private:
+  struct Anchors {
+    std::array<Vec3, kSprings> on_i;  // body frame of particle i
+    std::array<Vec3, kSprings> on_j;  // body frame of particle j
+  };
+  void erase_model_data(std::size_t k) override;
+  // Elastic energy of one spring given its end-to-end vector.
+  double spring_energy(int spring, const Vec3& d) const;
+
+  double k_;
+  double gamma_;
+  double radius_;
+  std::vector<Anchors> anchors_;
+};
+
+}  // namespace sootfit::dem

@@ -1,0 +1,30 @@
+#pragma once
+// Seeded random numbers with a fixed, platform-independent sequence:
+// std::mt19937_64's output is fixed by the standard, the distributions here
+// are written out (the standard library's are implementation-defined).
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+
+namespace sootfit {
+
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : engine_(seed) {}
+  // Uniform in [0, 1), 53 random bits.
+  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  // Uniform integer in [0, n).
+  std::uint64_t below(std::uint64_t n) { return static_cast<std::uint64_t>(uniform() * static_cast<double>(n)); }
+  // Standard normal by Box-Muller (one value per call).
+  double normal() {
+    const double u1 = 1.0 - uniform();  // (0, 1]
+    const double u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+}  // namespace sootfit

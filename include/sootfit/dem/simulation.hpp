@@ -1,0 +1,71 @@
+#pragma once
+// A running DEM simulation: particle state, the interactions its spec
+// enabled, and velocity Verlet for translation and rotation.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sootfit/dem/interaction.hpp"
+#include "sootfit/dem/necks.hpp"
+#include "sootfit/dem/pair_list.hpp"
+#include "sootfit/dem/simulation_spec.hpp"
+#include "sootfit/dem/time_step.hpp"
+
+namespace sootfit::dem {
+
+class Simulation {
+ public:
+  // Throws InstabilityError when a given dt exceeds the stability limit.
+  explicit Simulation(const SimulationSpec& spec);
+
+  // Adds an interaction with an outside body (the AFM tip). Forces are
+  // re-evaluated so the next step starts consistently.
+  void add_interaction(std::unique_ptr<Interaction> interaction);
+
+  // One velocity Verlet step; then necks at or above E_crit break. Throws
+  // InstabilityError (state left as it was reached) when the run blows up.
+  void step();
+  void run(std::uint64_t steps);
+
+  double time_s() const { return time_s_; }
+  std::uint64_t steps_done() const { return steps_; }
+  double dt_s() const { return dt_s_; }
+  bool dt_automatic() const { return dt_automatic_; }
+  const TimeStepEstimate& time_step_estimate() const { return estimate_; }
+
+  const ParticleState& state() const { return state_; }
+  const ParticleProperties& particles() const { return particles_; }
+  const NeckModel* necks() const { return necks_.get(); }
+  const PairList* pair_list() const { return pair_list_ ? &*pair_list_ : nullptr; }
+  const std::vector<NeckBreak>& breaks() const { return breaks_; }
+  std::vector<std::string> active_interactions() const;
+
+  // Energy and momentum bookkeeping (about the origin).
+  double kinetic_energy_J() const;
+  double potential_energy_J() const;
+  Vec3 linear_momentum() const;
+  Vec3 angular_momentum() const;
+
+ private:
+  void compute_forces(double hist_dt);
+  void check_stability(double max_speed2, double max_spin2) const;
+
+  ParticleProperties particles_;
+  double mass_;
+  double inertia_;
+  ParticleState state_;
+  std::optional<PairList> pair_list_;
+  std::vector<std::unique_ptr<Interaction>> interactions_;
+  std::unique_ptr<NeckModel> necks_;
+  bool track_orientation_ = false;
+  TimeStepEstimate estimate_;
+  double dt_s_ = 0.0;
+  bool dt_automatic_ = false;
+  double time_s_ = 0.0;
+  std::uint64_t steps_ = 0;
+  std::vector<NeckBreak> breaks_;
+};
+
+}  // namespace sootfit::dem

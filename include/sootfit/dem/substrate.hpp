@@ -1,0 +1,39 @@
+#pragma once
+// The substrate: the plane z = z0 as a body of infinite mass, with its own
+// frictional contact and Hamaker parameters (physics.md section 6).
+#include <optional>
+#include <vector>
+
+#include "sootfit/dem/contact_law.hpp"
+#include "sootfit/dem/hamaker.hpp"
+#include "sootfit/dem/interaction.hpp"
+
+namespace sootfit::dem {
+
+struct SubstrateParams {
+  double z_m = 0.0;
+  std::optional<ContactParams> contact;
+  std::optional<HamakerLaw> hamaker;  // geometry is forced to sphere-plane
+};
+
+class SubstrateForces final : public Interaction {
+ public:
+  SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m);
+  void add_forces(ParticleState& state, double hist_dt) override;
+  double potential_energy(const ParticleState& state) const override;
+  std::string name() const override { return "substrate"; }
+  // Total force the particles exert on the substrate at the last evaluation.
+  const Vec3& force_on_substrate() const { return reaction_; }
+
+ private:
+  template <bool kContact, class M, bool kHamaker>
+  void loop(ParticleState& state, double hist_dt);
+
+  SubstrateParams params_;
+  double radius_;
+  std::vector<ContactHistory> history_;  // one per particle
+  std::vector<char> in_contact_;
+  Vec3 reaction_ = Vec3::Zero();
+};
+
+}  // namespace sootfit::dem

@@ -1,0 +1,43 @@
+#include "sootfit/dem/neck_models.hpp"
+
+namespace sootfit::dem {
+
+BondedContactNecks::BondedContactNecks(const ContactParams& params, std::vector<Neck> necks, double radius_m)
+    : NeckModel(std::move(necks)), params_(params), radius_(radius_m), history_(necks_.size()) {}
+
+void BondedContactNecks::add_forces(ParticleState& state, double hist_dt) {
+  with_modes(params_, [&]<class M>() { add_forces_impl<M>(state, hist_dt); });
+}
+
+template <class M>
+void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
+  for (std::size_t k = 0; k < necks_.size(); ++k) {
+    const int i = necks_[k].i;
+    const int j = necks_[k].j;
+    const Vec3 d = s.x[i] - s.x[j];
+    const double dist = d.norm();
+    const ContactPoint c = sphere_pair_contact(d, dist, radius_, s.v[i], s.v[j], s.w[i], s.w[j]);
+    const ContactForce cf = contact_force<M, false>(params_, c, history_[k], hist_dt);
+    s.f[i] += cf.force_i;
+    s.f[j] -= cf.force_i;
+    s.tau[i] += cf.torque_i;
+    s.tau[j] += cf.torque_j;
+    const double xi_n = dist - 2.0 * radius_;
+    energy_[k] = (xi_n > 0.0 ? 0.5 * params_.k_n * xi_n * xi_n : 0.0) + history_energy(params_, history_[k]);
+  }
+}
+
+double BondedContactNecks::potential_energy(const ParticleState& s) const {
+  double e = 0.0;
+  for (std::size_t k = 0; k < necks_.size(); ++k) {
+    const double xi_n = (s.x[necks_[k].i] - s.x[necks_[k].j]).norm() - 2.0 * radius_;
+    e += 0.5 * params_.k_n * xi_n * xi_n + history_energy(params_, history_[k]);
+  }
+  return e;
+}
+
+void BondedContactNecks::erase_model_data(std::size_t k) {
+  history_.erase(history_.begin() + static_cast<std::ptrdiff_t>(k));
+}
+
+}  // namespace sootfit::dem

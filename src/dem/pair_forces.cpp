@@ -1,0 +1,76 @@
+#include "sootfit/dem/pair_forces.hpp"
+
+#include <cmath>
+
+namespace sootfit::dem {
+
+PairForces::PairForces(std::optional<ContactParams> contact, std::optional<HamakerLaw> hamaker, PairList& pairs,
+                       double radius_m)
+    : contact_(contact), hamaker_(hamaker), pairs_(pairs), radius_(radius_m) {}
+
+std::string PairForces::name() const {
+  std::string s;
+  if (contact_) s = "contact";
+  if (hamaker_) s += s.empty() ? "hamaker" : "+hamaker";
+  return s;
+}
+
+void PairForces::add_forces(ParticleState& state, double hist_dt) {
+  const ContactParams none{};
+  with_modes(contact_ ? *contact_ : none, [&]<class M>() {
+    if (contact_ && hamaker_) loop<true, M, true>(state, hist_dt);
+    else if (contact_) loop<true, M, false>(state, hist_dt);
+    else if (hamaker_) loop<false, M, true>(state, hist_dt);
+  });
+}
+
+template <bool kContact, class M, bool kHamaker>
+void PairForces::loop(ParticleState& s, double hist_dt) {
+  const double R = radius_;
+  const double cut = pairs_.cutoff();
+  const double cut2 = cut * cut;
+  for (PairEntry& e : pairs_.entries()) {
+    const Vec3 d = s.x[e.i] - s.x[e.j];
+    const double r2 = d.squaredNorm();
+    const bool touching = r2 < 4.0 * R * R;
+    if constexpr (kContact) {
+      if (!touching && e.history_active) {
+        e.history.reset();
+        e.history_active = false;
+      }
+    }
+    if (r2 >= cut2) continue;
+    const double dist = std::sqrt(r2);
+    Vec3 f_i = Vec3::Zero();
+    if constexpr (kContact) {
+      if (touching && !e.bonded) {
+        const ContactPoint c = sphere_pair_contact(d, dist, R, s.v[e.i], s.v[e.j], s.w[e.i], s.w[e.j]);
+        const ContactForce cf = contact_force<M, true>(*contact_, c, e.history, hist_dt);
+        e.history_active = true;
+        f_i = cf.force_i;
+        s.tau[e.i] += cf.torque_i;
+        s.tau[e.j] += cf.torque_j;
+      }
+    }
+    if constexpr (kHamaker) {
+      f_i -= (hamaker_->attraction(R, dist - 2.0 * R) / dist) * d;
+    }
+    s.f[e.i] += f_i;
+    s.f[e.j] -= f_i;
+  }
+}
+
+double PairForces::potential_energy(const ParticleState& s) const {
+  double e = 0.0;
+  const double R = radius_;
+  for (const PairEntry& p : pairs_.entries()) {
+    const double gap = (s.x[p.i] - s.x[p.j]).norm() - 2.0 * R;
+    if (contact_ && !p.bonded && gap < 0.0) {
+      e += 0.5 * contact_->k_n * gap * gap + history_energy(*contact_, p.history);
+    }
+    if (hamaker_) e += hamaker_->potential(R, gap);
+  }
+  return e;
+}
+
+}  // namespace sootfit::dem

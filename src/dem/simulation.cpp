@@ -1,0 +1,191 @@
+#include "sootfit/dem/simulation.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "sootfit/core/errors.hpp"
+#include "sootfit/dem/pair_forces.hpp"
+
+namespace sootfit::dem {
+
+namespace {
+
+// A particle that moves more than this fraction of its radius in one step
+// cannot be resolved by the contact springs: the run has gone unstable.
+constexpr double kMaxStepFraction = 0.1;
+
+std::string seconds(double s) {
+  std::ostringstream o;
+  o.precision(3);
+  o << s << " s";
+  return o.str();
+}
+
+}  // namespace
+
+Simulation::Simulation(const SimulationSpec& spec)
+    : particles_(spec.particles),
+      mass_(spec.particles.mass_kg()),
+      inertia_(spec.particles.inertia_kg_m2()),
+      state_(spec.positions_m),
+      estimate_(estimate_time_step(spec)) {
+  const std::size_t n = state_.size();
+  if (!spec.velocities_m_s.empty()) state_.v = spec.velocities_m_s;
+  if (!spec.angular_velocities_rad_s.empty()) state_.w = spec.angular_velocities_rad_s;
+  if (state_.v.size() != n || state_.w.size() != n) {
+    throw std::invalid_argument("velocities and angular velocities must have one entry per particle");
+  }
+  const double R = particles_.radius_m;
+
+  if (spec.dt_s > 0.0) {
+    dt_s_ = spec.dt_s;
+    if (spec.enforce_stability_limit && dt_s_ > estimate_.dt_stability_limit_s) {
+      throw InstabilityError("time step dt = " + seconds(dt_s_) + " is above the stability limit " +
+                             seconds(estimate_.dt_stability_limit_s) + " set by the " +
+                             (2.0 / estimate_.omega_max_rad_s <= 2.0 / estimate_.damping_rate_max_1_s
+                                  ? estimate_.omega_source
+                                  : estimate_.damping_source) +
+                             "; use dt <= " + seconds(estimate_.dt_recommended_s) +
+                             " (or leave dt out to choose it automatically)");
+    }
+  } else {
+    if (!std::isfinite(estimate_.dt_recommended_s)) {
+      throw std::invalid_argument("no spring or damper is enabled, so the time step cannot be chosen: give dt");
+    }
+    dt_s_ = estimate_.dt_recommended_s;
+    dt_automatic_ = true;
+  }
+
+  if (spec.contact || spec.hamaker) {
+    const double range = 2.0 * R + (spec.hamaker ? std::max(spec.hamaker->cutoff_gap_m, 0.0) : 0.0);
+    pair_list_.emplace(range, spec.skin_m > 0.0 ? spec.skin_m : 0.1 * R);
+    std::optional<HamakerLaw> hamaker = spec.hamaker;
+    if (hamaker) hamaker->geometry = HamakerGeometry::SphereSphere;
+    interactions_.push_back(std::make_unique<PairForces>(spec.contact, hamaker, *pair_list_, R));
+  }
+  if (spec.substrate && (spec.substrate->contact || spec.substrate->hamaker)) {
+    interactions_.push_back(std::make_unique<SubstrateForces>(*spec.substrate, n, R));
+  }
+  if (spec.necks && !spec.necks->necks.empty()) {
+    necks_ = NeckModel::create(spec.necks->params, spec.necks->necks, state_, R);
+    track_orientation_ = necks_->needs_orientation();
+  }
+  if (pair_list_) pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
+  compute_forces(0.0);
+}
+
+void Simulation::add_interaction(std::unique_ptr<Interaction> interaction) {
+  interactions_.push_back(std::move(interaction));
+  compute_forces(0.0);
+}
+
+std::vector<std::string> Simulation::active_interactions() const {
+  std::vector<std::string> names;
+  for (const auto& it : interactions_) names.push_back(it->name());
+  if (necks_) names.push_back("necks:" + necks_->name());
+  return names;
+}
+
+void Simulation::compute_forces(double hist_dt) {
+  if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
+    pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
+  }
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    state_.f[i].setZero();
+    state_.tau[i].setZero();
+  }
+  for (const auto& it : interactions_) it->add_forces(state_, hist_dt);
+  if (necks_) necks_->add_forces(state_, hist_dt);
+}
+
+void Simulation::step() {
+  const double dt = dt_s_;
+  const double half_over_m = 0.5 * dt / mass_;
+  const double half_over_i = 0.5 * dt / inertia_;
+  double max_speed2 = 0.0;
+  double max_spin2 = 0.0;
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    state_.v[i] += half_over_m * state_.f[i];
+    state_.w[i] += half_over_i * state_.tau[i];
+    max_speed2 = std::max(max_speed2, state_.v[i].squaredNorm());
+    max_spin2 = std::max(max_spin2, state_.w[i].squaredNorm());
+    state_.x[i] += dt * state_.v[i];
+  }
+  check_stability(max_speed2, max_spin2);
+  if (track_orientation_) {
+    for (std::size_t i = 0; i < state_.size(); ++i) {
+      const double angle = state_.w[i].norm() * dt;
+      if (angle > 0.0) {
+        state_.q[i] = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, state_.w[i] / state_.w[i].norm())) * state_.q[i])
+                          .normalized();
+      }
+    }
+  }
+  compute_forces(dt);
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    state_.v[i] += half_over_m * state_.f[i];
+    state_.w[i] += half_over_i * state_.tau[i];
+  }
+  time_s_ += dt;
+  ++steps_;
+  if (necks_) {
+    for (const NeckBreak& b : necks_->break_overstressed(time_s_)) {
+      if (pair_list_) pair_list_->unbond(b.i, b.j);
+      breaks_.push_back(b);
+    }
+  }
+}
+
+void Simulation::run(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) step();
+}
+
+void Simulation::check_stability(double max_speed2, double max_spin2) const {
+  const double limit = kMaxStepFraction / dt_s_;  // per second, in units of R
+  const double R = particles_.radius_m;
+  // Written so that NaN fails the test.
+  if (max_speed2 <= limit * limit * R * R && max_spin2 <= limit * limit) return;
+  std::ostringstream msg;
+  msg << "simulation became unstable at step " << steps_ + 1 << " (t = " << seconds(time_s_ + dt_s_) << "): ";
+  if (!std::isfinite(max_speed2) || !std::isfinite(max_spin2)) {
+    msg << "velocities are no longer finite";
+  } else {
+    msg << "a particle moved " << std::sqrt(std::max(max_speed2, max_spin2 * R * R)) * dt_s_ / R
+        << " radii in one time step";
+  }
+  msg << ". The time step dt = " << seconds(dt_s_) << " is likely too large (stability limit about "
+      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.omega_source
+      << "); try dt <= " << seconds(estimate_.dt_recommended_s) << ".";
+  throw InstabilityError(msg.str());
+}
+
+double Simulation::kinetic_energy_J() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    e += 0.5 * mass_ * state_.v[i].squaredNorm() + 0.5 * inertia_ * state_.w[i].squaredNorm();
+  }
+  return e;
+}
+
+double Simulation::potential_energy_J() const {
+  double e = 0.0;
+  for (const auto& it : interactions_) e += it->potential_energy(state_);
+  if (necks_) e += necks_->potential_energy(state_);
+  return e;
+}
+
+Vec3 Simulation::linear_momentum() const {
+  Vec3 p = Vec3::Zero();
+  for (const Vec3& v : state_.v) p += mass_ * v;
+  return p;
+}
+
+Vec3 Simulation::angular_momentum() const {
+  Vec3 l = Vec3::Zero();
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    l += mass_ * state_.x[i].cross(state_.v[i]) + inertia_ * state_.w[i];
+  }
+  return l;
+}
+
+}  // namespace sootfit::dem

@@ -1,0 +1,55 @@
+#include "sootfit/dem/substrate.hpp"
+
+namespace sootfit::dem {
+
+SubstrateForces::SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m)
+    : params_(params), radius_(radius_m), history_(n_particles), in_contact_(n_particles, 0) {
+  if (params_.hamaker) params_.hamaker->geometry = HamakerGeometry::SpherePlane;
+}
+
+void SubstrateForces::add_forces(ParticleState& state, double hist_dt) {
+  const ContactParams none{};
+  reaction_.setZero();
+  with_modes(params_.contact ? *params_.contact : none, [&]<class M>() {
+    if (params_.contact && params_.hamaker) loop<true, M, true>(state, hist_dt);
+    else if (params_.contact) loop<true, M, false>(state, hist_dt);
+    else if (params_.hamaker) loop<false, M, true>(state, hist_dt);
+  });
+}
+
+template <bool kContact, class M, bool kHamaker>
+void SubstrateForces::loop(ParticleState& s, double hist_dt) {
+  const Vec3 n = Vec3::UnitZ();
+  const Vec3 still = Vec3::Zero();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double gap = s.x[i].z() - params_.z_m - radius_;
+    Vec3 f = Vec3::Zero();
+    if constexpr (kContact) {
+      if (gap < 0.0) {
+        const ContactPoint c = sphere_surface_contact(n, gap, radius_, s.v[i], s.w[i], still);
+        const ContactForce cf = contact_force<M, true>(*params_.contact, c, history_[i], hist_dt);
+        in_contact_[i] = 1;
+        f = cf.force_i;
+        s.tau[i] += cf.torque_i;
+      } else if (in_contact_[i]) {
+        history_[i].reset();
+        in_contact_[i] = 0;
+      }
+    }
+    if constexpr (kHamaker) f.z() -= params_.hamaker->attraction(radius_, gap);
+    s.f[i] += f;
+    reaction_ -= f;
+  }
+}
+
+double SubstrateForces::potential_energy(const ParticleState& s) const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double gap = s.x[i].z() - params_.z_m - radius_;
+    if (params_.contact && gap < 0.0) e += 0.5 * params_.contact->k_n * gap * gap + history_energy(*params_.contact, history_[i]);
+    if (params_.hamaker) e += params_.hamaker->potential(radius_, gap);
+  }
+  return e;
+}
+
+}  // namespace sootfit::dem
