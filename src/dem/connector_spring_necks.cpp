@@ -54,13 +54,14 @@ void ConnectorSpringNecks::add_forces(ParticleState& s, double /*hist_dt*/) {
       const Vec3 r_j = rot_j * anchors_[k].on_j[p];
       const Vec3 d = (s.x[i] + r_i) - (s.x[j] + r_j);
       const Vec3 v_rel = (s.v[i] + s.w[i].cross(r_i)) - (s.v[j] + s.w[j].cross(r_j));
-      Vec3 f;
-      if (p == 0) {
-        f = -k_ * d - gamma_ * v_rel;
-      } else {
-        const double len = d.norm();
+      // Every dashpot acts along its spring, so the force pair is central and
+      // conserves angular momentum (a centre dashpot on the full relative
+      // velocity would not: its end points are apart by d).
+      const double len = d.norm();
+      Vec3 f = p == 0 ? Vec3(-k_ * d) : Vec3(-k_ * (len - 2.0 * radius_) * (d / len));
+      if (gamma_ > 0.0 && len > 0.0) {
         const Vec3 u = d / len;
-        f = (-k_ * (len - 2.0 * radius_) - gamma_ * v_rel.dot(u)) * u;
+        f -= gamma_ * v_rel.dot(u) * u;
       }
       energy += spring_energy(p, d);
       s.f[i] += f;

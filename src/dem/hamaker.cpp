@@ -5,20 +5,20 @@
 
 namespace sootfit::dem {
 
-// U(h) = -(A/6) [ 2R^2/(h(4R+h)) + 2R^2/(2R+h)^2 + ln( h(4R+h)/(2R+h)^2 ) ]
-double sphere_sphere_potential(double A, double R, double h) {
-  const double a = h * (4.0 * R + h);
-  const double b = 2.0 * R + h;
-  return -(A / 6.0) * (2.0 * R * R / a + 2.0 * R * R / (b * b) + std::log(a / (b * b)));
+double sphere_sphere_potential(double A, double R1, double R2, double h) {
+  const double a = h * h + 2.0 * (R1 + R2) * h;
+  const double b = a + 4.0 * R1 * R2;
+  const double p = 2.0 * R1 * R2;
+  return -(A / 6.0) * (p / a + p / b + std::log(a / b));
 }
 
-double sphere_sphere_attraction(double A, double R, double h) {
-  const double a = h * (4.0 * R + h);
-  const double da = 4.0 * R + 2.0 * h;
-  const double b = 2.0 * R + h;
-  const double dU_bracket =
-      -2.0 * R * R * da / (a * a) - 4.0 * R * R / (b * b * b) + da / a - 2.0 / b;
-  return (A / 6.0) * -dU_bracket;
+double sphere_sphere_attraction(double A, double R1, double R2, double h) {
+  const double a = h * h + 2.0 * (R1 + R2) * h;
+  const double b = a + 4.0 * R1 * R2;
+  const double da = 2.0 * h + 2.0 * (R1 + R2);  // d/dh of both a and b
+  const double p = 2.0 * R1 * R2;
+  const double dbracket = -p * da / (a * a) - p * da / (b * b) + da / a - da / b;
+  return -(A / 6.0) * dbracket;
 }
 
 // U(h) = -(A/6) [ R/h + R/(h+2R) + ln( h/(h+2R) ) ]
@@ -32,19 +32,29 @@ double sphere_plane_attraction(double A, double R, double h) {
   return (2.0 * A / 3.0) * R * R * R / (s * s);
 }
 
+namespace {
+
+double raw_attraction(const HamakerLaw& law, double R, double h) {
+  if (law.geometry == HamakerGeometry::SpherePlane) return sphere_plane_attraction(law.A_J, R, h);
+  return sphere_sphere_attraction(law.A_J, R, law.partner_radius_m > 0.0 ? law.partner_radius_m : R, h);
+}
+
+double raw_potential(const HamakerLaw& law, double R, double h) {
+  if (law.geometry == HamakerGeometry::SpherePlane) return sphere_plane_potential(law.A_J, R, h);
+  return sphere_sphere_potential(law.A_J, R, law.partner_radius_m > 0.0 ? law.partner_radius_m : R, h);
+}
+
+}  // namespace
+
 double HamakerLaw::attraction(double R, double h) const {
   if (h >= cutoff_gap_m) return 0.0;
-  const double he = std::max(h, h0_m);
-  return geometry == HamakerGeometry::SphereSphere ? sphere_sphere_attraction(A_J, R, he)
-                                                   : sphere_plane_attraction(A_J, R, he);
+  return raw_attraction(*this, R, std::max(h, h0_m));
 }
 
 double HamakerLaw::potential(double R, double h) const {
   if (h >= cutoff_gap_m) return 0.0;
-  const bool pair = geometry == HamakerGeometry::SphereSphere;
-  if (h >= h0_m) return pair ? sphere_sphere_potential(A_J, R, h) : sphere_plane_potential(A_J, R, h);
-  const double u0 = pair ? sphere_sphere_potential(A_J, R, h0_m) : sphere_plane_potential(A_J, R, h0_m);
-  return u0 - attraction(R, h0_m) * (h0_m - h);
+  if (h >= h0_m) return raw_potential(*this, R, h);
+  return raw_potential(*this, R, h0_m) - raw_attraction(*this, R, h0_m) * (h0_m - h);
 }
 
 }  // namespace sootfit::dem

@@ -4,10 +4,19 @@
 // at h0 (physics.md section 5).
 namespace sootfit::dem {
 
-// Sphere-sphere potential U(h) of two spheres of radius R at surface gap h.
-double sphere_sphere_potential(double A_J, double R_m, double h_m);
+// Potential U(h) of two spheres of radii R1, R2 at surface gap h:
+// U = -(A/6) [ 2 R1 R2 / a + 2 R1 R2 / (a + 4 R1 R2) + ln(a / (a + 4 R1 R2)) ],
+// a = h^2 + 2 (R1 + R2) h.
+double sphere_sphere_potential(double A_J, double R1_m, double R2_m, double h_m);
 // Magnitude of the attractive force, dU/dh (positive), N.
-double sphere_sphere_attraction(double A_J, double R_m, double h_m);
+double sphere_sphere_attraction(double A_J, double R1_m, double R2_m, double h_m);
+// Equal spheres of radius R.
+inline double sphere_sphere_potential(double A_J, double R_m, double h_m) {
+  return sphere_sphere_potential(A_J, R_m, R_m, h_m);
+}
+inline double sphere_sphere_attraction(double A_J, double R_m, double h_m) {
+  return sphere_sphere_attraction(A_J, R_m, R_m, h_m);
+}
 // Sphere-plane potential and attraction magnitude at gap h.
 double sphere_plane_potential(double A_J, double R_m, double h_m);
 double sphere_plane_attraction(double A_J, double R_m, double h_m);
@@ -21,6 +30,7 @@ struct HamakerLaw {
   double h0_m = 1e-9;
   double cutoff_gap_m = 14e-9;
   HamakerGeometry geometry = HamakerGeometry::SphereSphere;
+  double partner_radius_m = 0.0;  // sphere-sphere: the other sphere's radius (0: same as the particle)
 
   bool enabled() const { return A_J > 0.0; }
   // Attraction magnitude at gap h for spheres of radius R (zero beyond the cut-off).

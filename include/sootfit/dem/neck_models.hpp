@@ -30,7 +30,8 @@ class BondedContactNecks final : public NeckModel {
 
 // The seed's model: five material points per particle (the contact point and
 // +-R e1, +-R e2), joined pairwise by linear springs of stiffness k and
-// dashpots gamma along each spring. Side springs rest at 2R; the centre
+// dashpots gamma along each spring (the centre dashpot too, so that forces
+// stay central and angular momentum is conserved). Side springs rest at 2R; the centre
 // spring is a vector spring of rest length 0. Points are stored in each
 // particle's body frame, so they stay exactly rigid with it.
 class ConnectorSpringNecks final : public NeckModel {
