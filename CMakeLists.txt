@@ -46,6 +46,7 @@ file(GLOB_RECURSE SOOTFIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/
 add_executable(sootfit ${SOOTFIT_CLI_SOURCES})
 target_compile_options(sootfit PRIVATE ${SOOTFIT_WARNINGS})
 target_link_libraries(sootfit PRIVATE sootfit_lib CLI11::CLI11)
+target_compile_definitions(sootfit PRIVATE SOOTFIT_VERSION="${PROJECT_VERSION}")
 
 # Tests: one GoogleTest binary, every test registered with CTest.
 enable_testing()

@@ -1,2 +1,34 @@
+// sootfit: DEM simulation of soot aggregates under an AFM tip, and fitting of
+// its parameters to measured force curves.
 #include <iostream>
-int main() { std::cout << "sootfit\n"; return 0; }
+#include <vector>
+
+#include "commands.hpp"
+#include "sootfit/core/errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"sootfit: DEM simulation of soot aggregates under an AFM tip, fitted to measured force curves"};
+  app.require_subcommand(1);
+  std::vector<sootfit::cli::Command> commands = {sootfit::cli::add_simulate(app)};
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    for (const auto& command : commands) {
+      const int code = command();
+      if (code >= 0) return code;
+    }
+  } catch (const sootfit::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const sootfit::InstabilityError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -112,6 +112,10 @@ void Simulation::step() {
     state_.x[i] += dt * state_.v[i];
   }
   check_stability(max_speed2, max_spin2);
+  for (const auto& it : interactions_) {
+    it->kick(0.5 * dt);
+    it->drift(time_s_ + dt, dt);
+  }
   if (track_orientation_) {
     for (std::size_t i = 0; i < state_.size(); ++i) {
       const double angle = state_.w[i].norm() * dt;
@@ -126,6 +130,7 @@ void Simulation::step() {
     state_.v[i] += half_over_m * state_.f[i];
     state_.w[i] += half_over_i * state_.tau[i];
   }
+  for (const auto& it : interactions_) it->kick(0.5 * dt);
   time_s_ += dt;
   ++steps_;
   if (necks_) {

@@ -53,6 +53,11 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
   Tracker t{e, 1.0 / spec.particles.mass_kg()};
   if (spec.contact) t.contact(*spec.contact, kPair, "contact");
   if (spec.substrate && spec.substrate->contact) t.contact(*spec.substrate->contact, kWall, "substrate contact");
+  for (const SurfaceContact& surface : spec.other_surfaces) {
+    // A movable body adds its inverse mass to the particle's (in units of 1/m).
+    const double extra = surface.body_mass_kg > 0.0 ? spec.particles.mass_kg() / surface.body_mass_kg : 0.0;
+    t.contact(surface.contact, {kWall.normal + extra, kWall.sliding + extra, kWall.rotation}, surface.name + " contact");
+  }
   if (spec.necks && !spec.necks->necks.empty()) {
     const ContactParams& b = spec.necks->params.bonded;
     if (spec.necks->params.model == NeckModelKind::BondedContact) {

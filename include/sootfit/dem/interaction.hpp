@@ -17,6 +17,12 @@ class Interaction {
   // Potential energy at the current state (J), for energy balances.
   virtual double potential_energy(const ParticleState& state) const = 0;
   virtual std::string name() const = 0;
+
+  // An interaction with a body of its own (the AFM tip) advances that body
+  // with the particles: kick() at each velocity half step, drift() when the
+  // positions move to time t_next_s. Particle-only interactions ignore them.
+  virtual void kick(double /*half_dt_s*/) {}
+  virtual void drift(double /*t_next_s*/, double /*dt_s*/) {}
 };
 
 }  // namespace sootfit::dem

@@ -2,6 +2,7 @@
 // What is simulated: plain data, no behaviour. A scene file is read into
 // this; Simulation turns it into state and the enabled interactions.
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "sootfit/dem/hamaker.hpp"
@@ -15,6 +16,14 @@ struct NeckSetup {
   std::vector<Neck> necks;
 };
 
+// A surface other than the substrate that particles touch (the AFM tip),
+// listed so that its contact springs bound the time step.
+struct SurfaceContact {
+  std::string name;
+  ContactParams contact;
+  double body_mass_kg = 0.0;  // 0: immovable
+};
+
 struct SimulationSpec {
   ParticleProperties particles;
   std::vector<Vec3> positions_m;
@@ -25,6 +34,7 @@ struct SimulationSpec {
   std::optional<HamakerLaw> hamaker;     // particle-particle (its cut-off sets the pair range)
   std::optional<NeckSetup> necks;
   std::optional<SubstrateParams> substrate;
+  std::vector<SurfaceContact> other_surfaces;  // for the time step only; their forces come with add_interaction
 
   double skin_m = 0.0;  // pair-list skin; 0 chooses R/10
   double dt_s = 0.0;    // 0 chooses it from the stiffest spring and the damping

@@ -1,0 +1,92 @@
+#pragma once
+// The AFM tip: a rigid body (sphere or three-face pyramid, apex down) whose
+// surface interacts with each particle at its closest point, counted once
+// (physics.md section 6). The tip follows the protocol (filter mode) or hangs
+// on the cantilever spring from a base that follows it (coupled mode).
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "sootfit/afm/protocol.hpp"
+#include "sootfit/dem/contact_law.hpp"
+#include "sootfit/dem/hamaker.hpp"
+#include "sootfit/dem/interaction.hpp"
+
+namespace sootfit::afm {
+
+using dem::Vec3;
+
+enum class TipShape { Sphere, Pyramid };
+
+struct TipGeometry {
+  TipShape shape = TipShape::Sphere;
+  double radius_m = 0.0;            // sphere
+  std::array<Vec3, 3> base_m{};     // pyramid: base vertices relative to the apex
+
+  static TipGeometry sphere(double radius_m);
+  // The published pyramid: base vertices (-6s,-3s,5s), (6s,-3s,5s), (0,6s,5s).
+  static TipGeometry published_pyramid(double scale_m);
+};
+
+// Closest point of the tip surface to the point x, with the apex at `apex`:
+// the unit normal from that surface point towards x and the distance.
+struct SurfacePoint {
+  Vec3 normal;
+  double distance;
+};
+SurfacePoint closest_surface_point(const TipGeometry& tip, const Vec3& apex, const Vec3& x);
+Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+// The cantilever spring of the coupled mode.
+struct CoupledCantilever {
+  double k_c_N_m;
+  double mass_kg;
+  double gamma_kg_s;
+};
+
+struct TipParams {
+  TipGeometry geometry;
+  std::optional<dem::ContactParams> contact;
+  std::optional<dem::HamakerLaw> hamaker;  // geometry is set from the tip shape
+};
+
+class TipBody final : public dem::Interaction {
+ public:
+  TipBody(const TipParams& params, const Protocol& protocol, double x_m, double y_m,
+          std::optional<CoupledCantilever> cantilever, std::size_t n_particles, double radius_m);
+
+  void add_forces(dem::ParticleState& state, double hist_dt) override;
+  double potential_energy(const dem::ParticleState& state) const override;
+  std::string name() const override { return "tip"; }
+  void kick(double half_dt_s) override;
+  void drift(double t_next_s, double dt_s) override;
+
+  // z-force of all particles on the tip at the last evaluation (positive:
+  // pushed up, i.e. compression), summed in particle order.
+  double force_z_N() const { return force_z_; }
+  const Vec3& apex() const { return apex_; }
+  double base_z_m() const { return base_z_; }
+  double deflection_m() const { return deflection_; }
+  bool coupled() const { return cantilever_.has_value(); }
+
+ private:
+  template <bool kContact, class M, bool kHamaker>
+  void loop(dem::ParticleState& state, double hist_dt);
+  double velocity_z() const;
+
+  TipParams params_;
+  Protocol protocol_;
+  std::optional<CoupledCantilever> cantilever_;
+  double radius_;
+  double time_ = 0.0;
+  double base_z_;
+  double deflection_ = 0.0;       // tip z minus base z (coupled mode)
+  double deflection_rate_ = 0.0;
+  Vec3 apex_;
+  double force_z_ = 0.0;
+  double reach_;                  // beyond this centre distance from the apex nothing interacts
+  std::vector<dem::ContactHistory> history_;
+  std::vector<char> in_contact_;
+};
+
+}  // namespace sootfit::afm

@@ -1,0 +1,162 @@
+#include "sootfit/afm/tip.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace sootfit::afm {
+
+TipGeometry TipGeometry::sphere(double radius_m) {
+  TipGeometry t;
+  t.shape = TipShape::Sphere;
+  t.radius_m = radius_m;
+  return t;
+}
+
+TipGeometry TipGeometry::published_pyramid(double s) {
+  TipGeometry t;
+  t.shape = TipShape::Pyramid;
+  t.base_m = {Vec3(-6 * s, -3 * s, 5 * s), Vec3(6 * s, -3 * s, 5 * s), Vec3(0, 6 * s, 5 * s)};
+  return t;
+}
+
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+SurfacePoint closest_surface_point(const TipGeometry& tip, const Vec3& apex, const Vec3& x) {
+  if (tip.shape == TipShape::Sphere) {
+    const Vec3 d = x - (apex + Vec3(0, 0, tip.radius_m));
+    const double dist = d.norm();
+    return {d / dist, dist - tip.radius_m};
+  }
+  // The three lateral faces; the nearest one wins, so a particle near an edge
+  // or the apex interacts with one surface point only.
+  double best = std::numeric_limits<double>::infinity();
+  Vec3 nearest = apex;
+  for (int f = 0; f < 3; ++f) {
+    const Vec3 q = closest_point_on_triangle(x, apex, apex + tip.base_m[f], apex + tip.base_m[(f + 1) % 3]);
+    const double d2 = (x - q).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      nearest = q;
+    }
+  }
+  const double dist = std::sqrt(best);
+  return {(x - nearest) / dist, dist};
+}
+
+TipBody::TipBody(const TipParams& params, const Protocol& protocol, double x_m, double y_m,
+                 std::optional<CoupledCantilever> cantilever, std::size_t n_particles, double radius_m)
+    : params_(params),
+      protocol_(protocol),
+      cantilever_(cantilever),
+      radius_(radius_m),
+      base_z_(protocol.z(0.0)),
+      apex_(x_m, y_m, protocol.z(0.0)),
+      history_(n_particles),
+      in_contact_(n_particles, 0) {
+  if (params_.hamaker) {
+    const bool sphere = params_.geometry.shape == TipShape::Sphere;
+    params_.hamaker->geometry = sphere ? dem::HamakerGeometry::SphereSphere : dem::HamakerGeometry::SpherePlane;
+    params_.hamaker->partner_radius_m = sphere ? params_.geometry.radius_m : 0.0;
+  }
+  double size = params_.geometry.radius_m * 2.0;
+  for (const Vec3& b : params_.geometry.base_m) size = std::max(size, b.norm());
+  reach_ = size + radius_m + (params_.hamaker ? params_.hamaker->cutoff_gap_m : 0.0);
+}
+
+double TipBody::velocity_z() const {
+  return protocol_.v(time_) + (cantilever_ ? deflection_rate_ : 0.0);
+}
+
+void TipBody::add_forces(dem::ParticleState& state, double hist_dt) {
+  const dem::ContactParams none{};
+  force_z_ = 0.0;
+  dem::with_modes(params_.contact ? *params_.contact : none, [&]<class M>() {
+    if (params_.contact && params_.hamaker) loop<true, M, true>(state, hist_dt);
+    else if (params_.contact) loop<true, M, false>(state, hist_dt);
+    else if (params_.hamaker) loop<false, M, true>(state, hist_dt);
+  });
+}
+
+template <bool kContact, class M, bool kHamaker>
+void TipBody::loop(dem::ParticleState& s, double hist_dt) {
+  const Vec3 v_tip(0, 0, velocity_z());
+  const double reach2 = reach_ * reach_;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if ((s.x[i] - apex_).squaredNorm() > reach2) {
+      if constexpr (kContact) {
+        if (in_contact_[i]) {
+          history_[i].reset();
+          in_contact_[i] = 0;
+        }
+      }
+      continue;
+    }
+    const SurfacePoint sp = closest_surface_point(params_.geometry, apex_, s.x[i]);
+    const double gap = sp.distance - radius_;
+    Vec3 f = Vec3::Zero();
+    if constexpr (kContact) {
+      if (gap < 0.0) {
+        const dem::ContactPoint c = dem::sphere_surface_contact(sp.normal, gap, radius_, s.v[i], s.w[i], v_tip);
+        const dem::ContactForce cf = dem::contact_force<M, true>(*params_.contact, c, history_[i], hist_dt);
+        in_contact_[i] = 1;
+        f = cf.force_i;
+        s.tau[i] += cf.torque_i;
+      } else if (in_contact_[i]) {
+        history_[i].reset();
+        in_contact_[i] = 0;
+      }
+    }
+    if constexpr (kHamaker) f -= params_.hamaker->attraction(radius_, gap) * sp.normal;
+    s.f[i] += f;
+    force_z_ -= f.z();
+  }
+}
+
+double TipBody::potential_energy(const dem::ParticleState& s) const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double gap = closest_surface_point(params_.geometry, apex_, s.x[i]).distance - radius_;
+    if (params_.contact && gap < 0.0) {
+      e += 0.5 * params_.contact->k_n * gap * gap + dem::history_energy(*params_.contact, history_[i]);
+    }
+    if (params_.hamaker) e += params_.hamaker->potential(radius_, gap);
+  }
+  if (cantilever_) e += 0.5 * cantilever_->k_c_N_m * deflection_ * deflection_;
+  return e;
+}
+
+void TipBody::kick(double half_dt) {
+  if (!cantilever_) return;
+  const CoupledCantilever& c = *cantilever_;
+  const double force = force_z_ - c.k_c_N_m * deflection_ - c.gamma_kg_s * deflection_rate_;
+  deflection_rate_ += half_dt * force / c.mass_kg;
+}
+
+void TipBody::drift(double t_next, double dt) {
+  time_ = t_next;
+  base_z_ = protocol_.z(t_next);
+  if (cantilever_) deflection_ += dt * deflection_rate_;
+  apex_.z() = base_z_ + deflection_;
+}
+
+}  // namespace sootfit::afm

@@ -1,0 +1,23 @@
+#pragma once
+// The command-line front end: each subcommand registers its options on the
+// CLI11 app and returns the function that runs it.
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace sootfit::cli {
+
+using Command = std::function<int()>;
+
+Command add_simulate(CLI::App& app);
+
+// Set by SIGINT / SIGTERM; long runs poll it and stop with what they have.
+std::atomic<bool>& stop_requested();
+void install_stop_handlers();
+
+// Progress line on stderr: steps, simulated time, elapsed and ETA.
+void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s);
+
+}  // namespace sootfit::cli

@@ -1,0 +1,30 @@
+#include <csignal>
+#include <cstdio>
+
+#include "commands.hpp"
+
+namespace sootfit::cli {
+
+std::atomic<bool>& stop_requested() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+
+namespace {
+extern "C" void on_stop_signal(int) { stop_requested().store(true); }
+}  // namespace
+
+void install_stop_handlers() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s) {
+  const double fraction = total > 0 ? static_cast<double>(step) / static_cast<double>(total) : 1.0;
+  const double eta = fraction > 0 ? wall_s * (1.0 - fraction) / fraction : 0.0;
+  std::fprintf(stderr, "%s: step %llu/%llu (%.1f %%), t = %.4g s, %.1f s elapsed, ETA %.1f s\n", what.c_str(),
+               static_cast<unsigned long long>(step), static_cast<unsigned long long>(total), 100.0 * fraction, time_s,
+               wall_s, eta);
+}
+
+}  // namespace sootfit::cli

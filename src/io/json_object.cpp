@@ -1,0 +1,173 @@
+#include "sootfit/io/json_object.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace sootfit::io {
+
+using nlohmann::json;
+
+bool Range::contains(double v) const {
+  if (!std::isfinite(v)) return false;
+  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+  if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+  return true;
+}
+
+std::string Range::describe() const {
+  std::ostringstream o;
+  o << "a finite number";
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (has_lo && has_hi) {
+    o << " in " << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
+  } else if (has_lo) {
+    o << (lo_open ? " > " : " >= ") << lo;
+  } else if (has_hi) {
+    o << (hi_open ? " < " : " <= ") << hi;
+  }
+  return o.str();
+}
+
+int JsonSource::line_of(const std::string& dotted_key) const {
+  std::size_t pos = 0;
+  std::size_t start = 0;
+  while (start <= dotted_key.size()) {
+    const std::size_t dot = dotted_key.find('.', start);
+    const std::string part = dotted_key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    const std::size_t found = text.find("\"" + part + "\"", pos);
+    if (found == std::string::npos) return 0;
+    pos = found;
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
+}
+
+json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& source) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the file for reading");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  source = std::make_shared<JsonSource>(JsonSource{path, buffer.str()});
+  try {
+    return json::parse(source->text, nullptr, true, /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    // e.byte is the offset of the error; turn it into a line.
+    const std::size_t at = std::min<std::size_t>(e.byte, source->text.size());
+    const int line = 1 + static_cast<int>(std::count(source->text.begin(),
+                                                     source->text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+    throw InputError(path, "line " + std::to_string(line), std::string("not valid JSON: ") + e.what());
+  }
+}
+
+JsonObject::JsonObject(const json& value, std::shared_ptr<const JsonSource> source, std::string path)
+    : json_(value), source_(std::move(source)), path_(std::move(path)) {
+  if (!json_.is_object()) {
+    throw InputError(source_->file, path_.empty() ? "top level" : "key '" + path_ + "'",
+                     "expected a JSON object { ... }, found " + std::string(json_.type_name()));
+  }
+}
+
+std::string JsonObject::key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+InputError JsonObject::error(const std::string& key, const std::string& problem) const {
+  const std::string dotted = key_path(key);
+  const int line = source_->line_of(dotted);
+  std::string where = "key '" + dotted + "'";
+  if (line > 0) where += " (line " + std::to_string(line) + ")";
+  return InputError(source_->file, where, problem);
+}
+
+bool JsonObject::has(const std::string& key) const {
+  known_.insert(key);
+  return json_.contains(key);
+}
+
+const json& JsonObject::get(const std::string& key) const {
+  known_.insert(key);
+  if (!json_.contains(key)) throw error(key, "missing required key");
+  read_.insert(key);
+  return json_.at(key);
+}
+
+const json& JsonObject::value(const std::string& key) const { return get(key); }
+
+double JsonObject::number(const std::string& key, Range range) const {
+  const json& v = get(key);
+  if (!v.is_number()) throw error(key, "expected " + range.describe() + ", found " + v.dump());
+  const double d = v.get<double>();
+  if (!range.contains(d)) throw error(key, "expected " + range.describe() + ", found " + v.dump());
+  return d;
+}
+
+double JsonObject::number_or(const std::string& key, double fallback, Range range) const {
+  return has(key) ? number(key, range) : fallback;
+}
+
+std::optional<double> JsonObject::optional_number(const std::string& key, Range range) const {
+  if (!has(key)) return std::nullopt;
+  return number(key, range);
+}
+
+std::int64_t JsonObject::integer(const std::string& key, std::int64_t lo, std::int64_t hi) const {
+  const json& v = get(key);
+  const std::string expected = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  if (!v.is_number_integer()) throw error(key, "expected " + expected + ", found " + v.dump());
+  const auto i = v.get<std::int64_t>();
+  if (i < lo || i > hi) throw error(key, "expected " + expected + ", found " + v.dump());
+  return i;
+}
+
+std::int64_t JsonObject::integer_or(const std::string& key, std::int64_t fallback, std::int64_t lo,
+                                    std::int64_t hi) const {
+  return has(key) ? integer(key, lo, hi) : fallback;
+}
+
+std::string JsonObject::string(const std::string& key, const std::vector<std::string>& allowed) const {
+  const json& v = get(key);
+  std::string choices;
+  for (const std::string& a : allowed) choices += (choices.empty() ? "" : ", ") + ("\"" + a + "\"");
+  if (!v.is_string()) {
+    throw error(key, "expected a string" + (choices.empty() ? "" : " (one of " + choices + ")") + ", found " + v.dump());
+  }
+  const std::string s = v.get<std::string>();
+  if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
+    throw error(key, "expected one of " + choices + ", found \"" + s + "\"");
+  }
+  return s;
+}
+
+std::string JsonObject::string_or(const std::string& key, const std::string& fallback,
+                                  const std::vector<std::string>& allowed) const {
+  return has(key) ? string(key, allowed) : fallback;
+}
+
+bool JsonObject::boolean_or(const std::string& key, bool fallback) const {
+  if (!has(key)) return fallback;
+  const json& v = get(key);
+  if (!v.is_boolean()) throw error(key, "expected true or false, found " + v.dump());
+  return v.get<bool>();
+}
+
+JsonObject JsonObject::object(const std::string& key) const {
+  const json& v = get(key);
+  if (!v.is_object()) throw error(key, "expected a JSON object { ... }, found " + std::string(v.type_name()));
+  return JsonObject(v, source_, key_path(key));
+}
+
+std::optional<JsonObject> JsonObject::optional_object(const std::string& key) const {
+  if (!has(key)) return std::nullopt;
+  return object(key);
+}
+
+void JsonObject::finish() const {
+  for (const auto& [key, v] : json_.items()) {
+    if (read_.count(key)) continue;
+    std::string known;
+    for (const std::string& k : known_) known += (known.empty() ? "" : ", ") + k;
+    throw error(key, "unknown key; expected one of: " + known);
+  }
+}
+
+}  // namespace sootfit::io

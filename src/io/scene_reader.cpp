@@ -1,0 +1,285 @@
+#include "sootfit/io/scene_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sootfit/dem/neck_graph.hpp"
+#include "sootfit/dem/random.hpp"
+#include "sootfit/dem/time_step.hpp"
+#include "sootfit/io/aggregate_io.hpp"
+#include "sootfit/io/json_object.hpp"
+#include "sootfit/io/scene_blocks.hpp"
+
+namespace sootfit::io {
+
+using nlohmann::json;
+using dem::Vec3;
+
+SceneOverride SceneOverride::parse(const std::string& assignment) {
+  const std::size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw InputError("command line", "'" + assignment + "'", "expected dotted.key=value");
+  }
+  SceneOverride o{assignment.substr(0, eq), json()};
+  const std::string text = assignment.substr(eq + 1);
+  try {
+    o.value = json::parse(text);
+  } catch (const json::parse_error&) {
+    o.value = text;
+  }
+  return o;
+}
+
+void set_dotted(json& document, const std::string& dotted_key, const json& value, const std::string& file) {
+  json* node = &document;
+  std::stringstream parts(dotted_key);
+  std::string part, walked;
+  std::vector<std::string> path;
+  while (std::getline(parts, part, '.')) path.push_back(part);
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    if (!node->is_object()) {
+      throw InputError(file, "key '" + walked + "'", "cannot set '" + dotted_key + "': not a JSON object");
+    }
+    walked += (walked.empty() ? "" : ".") + path[k];
+    if (k + 1 == path.size()) {
+      (*node)[path[k]] = value;
+    } else {
+      node = &(*node)[path[k]];
+      if (node->is_null()) *node = json::object();
+    }
+  }
+}
+
+const json* find_dotted(const json& document, const std::string& dotted_key) {
+  const json* node = &document;
+  std::stringstream parts(dotted_key);
+  std::string part;
+  while (std::getline(parts, part, '.')) {
+    if (!node->is_object() || !node->contains(part)) return nullptr;
+    node = &node->at(part);
+  }
+  return node;
+}
+
+afm::Scene read_scene(const std::string& path, const std::vector<SceneOverride>& overrides) {
+  std::shared_ptr<JsonSource> source;
+  json document = parse_json_file(path, source);
+  for (const SceneOverride& o : overrides) set_dotted(document, o.key, o.value, path);
+  return read_scene_json(document, path, source->text);
+}
+
+namespace {
+
+// Reads the aggregate and places it; checks overlaps.
+std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_path, double radius,
+                                 std::vector<std::string>& warnings) {
+  const std::string file = a.string("file");
+  const std::filesystem::path resolved = std::filesystem::path(scene_path).parent_path() / file;
+  const AggregateFormat format = a.has("format")
+                                     ? aggregate_format_from_string(a.string("format", {"mackowski", "vtk", "xyz"}),
+                                                                    a.file(), "key '" + a.key_path("format") + "'")
+                                     : format_from_extension(resolved.string());
+  const double unit = format == AggregateFormat::Xyz ? a.number("length_unit_m", Range::positive())
+                                                     : a.number_or("length_unit_m", radius, Range::positive());
+  std::vector<Vec3> x = read_aggregate(resolved.string(), format, unit).positions_m;
+  if (a.boolean_or("center_xy", false)) {
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& p : x) mean += p;
+    mean /= static_cast<double>(x.size());
+    for (Vec3& p : x) p.head<2>() -= mean.head<2>();
+  }
+  if (const auto lowest = a.optional_number("lowest_center_z_m", Range::any())) {
+    double z_min = x.front().z();
+    for (const Vec3& p : x) z_min = std::min(z_min, p.z());
+    for (Vec3& p : x) p.z() += *lowest - z_min;
+  }
+  // Overlap depth relative to the diameter.
+  const double max_overlap = a.number_or("max_overlap_fraction", 0.1, Range::fraction());
+  double worst = 0.0;
+  dem::PairIndex worst_pair{0, 0};
+  for (const dem::PairIndex& p : dem::pairs_within(x, 2.0 * radius)) {
+    const double overlap = 1.0 - (x[p.first] - x[p.second]).norm() / (2.0 * radius);
+    if (overlap > worst) {
+      worst = overlap;
+      worst_pair = p;
+    }
+  }
+  std::ostringstream what;
+  what << "particles " << worst_pair.first << " and " << worst_pair.second << " of " << resolved.string()
+       << " overlap by " << 100.0 * worst << " % of the diameter";
+  if (worst > max_overlap) {
+    throw a.error("file", what.str() + "; at most " + std::to_string(100.0 * max_overlap) +
+                              " % is allowed (aggregate.max_overlap_fraction)");
+  }
+  if (worst > 0.005) warnings.push_back(what.str());
+  return x;
+}
+
+// Particles that no other particle covers from above, the candidates for the probe.
+std::vector<int> uncovered_particles(const std::vector<Vec3>& x, double radius) {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    bool covered = false;
+    for (std::size_t j = 0; j < x.size() && !covered; ++j) {
+      covered = j != i && x[j].z() > x[i].z() && (x[j] - x[i]).head<2>().norm() < 2.0 * radius;
+    }
+    if (!covered) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std::optional<JsonObject>& hamaker) {
+  const double R = scene.dem.particles.radius_m;
+  const JsonObject tip = root.object("tip");
+  afm::TipParams params;
+  const std::string shape = tip.string("shape", {"sphere", "pyramid"});
+  params.geometry = shape == "sphere" ? afm::TipGeometry::sphere(tip.number("radius_m", Range::positive()))
+                                      : afm::TipGeometry::published_pyramid(tip.number_or("scale_m", R, Range::positive()));
+  if (const auto c = tip.optional_object("contact")) params.contact = read_contact(*c, true);
+  if (hamaker) params.hamaker = read_hamaker(*hamaker, "tip");
+  tip.finish();
+
+  const JsonObject p = root.object("protocol");
+  const auto& x = scene.dem.positions_m;
+  if (p.has("probe_particle") && p.value("probe_particle").is_number()) {
+    scene.probe_particle = static_cast<int>(p.integer("probe_particle", 0, static_cast<std::int64_t>(x.size()) - 1));
+  } else {
+    p.string_or("probe_particle", "auto", {"auto"});
+    const std::vector<int> candidates = uncovered_particles(x, R);
+    Random rng(scene.seed);
+    scene.probe_particle = candidates[rng.below(candidates.size())];
+  }
+  const Vec3& probe = x[scene.probe_particle];
+  const double probe_top = probe.z() + R;
+  const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, Range::any());
+  const std::string profile = p.string("profile", {"linear", "smooth_reversal"});
+  if (profile == "linear") {
+    afm::LinearProfile lp;
+    lp.approach_speed_m_s = p.number("approach_speed_m_s", Range::positive());
+    if (p.has("turnaround_s")) {
+      lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
+    } else {
+      lp.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+      if (lp.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
+    }
+    lp.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
+    lp.retract_speed_m_s = p.number_or("retract_speed_m_s", lp.approach_speed_m_s, Range::positive());
+    lp.final_z_m = p.number_or("final_height_m", z0, Range::any());
+    if (lp.final_z_m < lp.turnaround_z_m) throw p.error("final_height_m", "must lie above the turnaround height");
+    scene.protocol.emplace(z0, lp);
+  } else {
+    afm::SmoothReversalProfile sp;
+    sp.speed_m_s = p.number("speed_m_s", Range::positive());
+    sp.t_rev_s = p.number("t_rev_s", Range::non_negative());
+    sp.sharpness_1_s = p.number_or("sharpness_1_s", 1e8, Range::positive());
+    sp.duration_s = p.number("duration_s", Range::positive());
+    scene.protocol.emplace(z0, sp);
+  }
+  p.finish();
+  scene.tip = params;
+}
+
+void read_cantilever(const JsonObject& c, afm::Scene& scene) {
+  const std::string mode = c.string("mode", {"filter", "coupled", "none"});
+  auto& spec = scene.cantilever;
+  spec.mode = mode == "filter" ? afm::CantileverMode::Filter
+                               : mode == "coupled" ? afm::CantileverMode::Coupled : afm::CantileverMode::None;
+  if (spec.mode != afm::CantileverMode::None) {
+    if (c.has("f0_Hz") == c.has("omega0_rad_s")) throw c.error("f0_Hz", "give exactly one of f0_Hz and omega0_rad_s");
+    const double w0 = c.has("f0_Hz") ? 2.0 * std::numbers::pi * c.number("f0_Hz", Range::positive())
+                                     : c.number("omega0_rad_s", Range::positive());
+    double zeta = c.number_or("damping_ratio", 1.0, Range::non_negative());
+    if (c.has("quality_factor")) zeta = 0.5 / c.number("quality_factor", Range::positive());
+    spec.params = afm::CantileverParams{w0, zeta};
+    spec.filter_every_steps = static_cast<int>(c.integer_or("filter_every_steps", 1, 1, 1000000));
+  }
+  if (spec.mode == afm::CantileverMode::Coupled) spec.k_c_N_m = c.number("k_c_N_m", Range::positive());
+  c.finish();
+}
+
+}  // namespace
+
+afm::Scene read_scene_json(const json& document, const std::string& path, const std::string& text) {
+  auto source = std::make_shared<const JsonSource>(JsonSource{path, text});
+  const JsonObject root(document, source, "");
+  afm::Scene scene;
+  scene.path = path;
+  scene.description = root.string_or("description", "");
+  scene.seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, 0, INT64_MAX));
+
+  const JsonObject particles = root.object("particles");
+  scene.dem.particles.radius_m = particles.number("radius_m", Range::positive());
+  scene.dem.particles.density_kg_m3 = particles.number("density_kg_m3", Range::positive());
+  particles.finish();
+  const double R = scene.dem.particles.radius_m;
+
+  const JsonObject aggregate = root.object("aggregate");
+  scene.dem.positions_m = read_positions(aggregate, path, R, scene.warnings);
+  aggregate.finish();
+  const std::size_t n = scene.dem.positions_m.size();
+  if (root.has("initial_velocity_m_s")) {
+    scene.dem.velocities_m_s.assign(n, read_vector(root, "initial_velocity_m_s"));
+  }
+
+  if (const auto c = root.optional_object("contact")) scene.dem.contact = read_contact(*c, true);
+  const std::optional<JsonObject> hamaker = root.optional_object("hamaker");
+  if (hamaker) {
+    if (hamaker->has("particle")) scene.dem.hamaker = read_hamaker(*hamaker, "particle");
+  }
+  if (const auto necks = root.optional_object("necks")) {
+    scene.dem.necks = read_necks(*necks, scene.dem.positions_m, R, scene.seed, scene.neck_summary);
+  }
+  if (const auto s = root.optional_object("substrate")) {
+    dem::SubstrateParams sub;
+    sub.z_m = s->number_or("z_m", 0.0, Range::any());
+    if (const auto c = s->optional_object("contact")) sub.contact = read_contact(*c, true);
+    if (hamaker && hamaker->has("substrate")) sub.hamaker = read_hamaker(*hamaker, "substrate");
+    s->finish();
+    scene.dem.substrate = sub;
+  }
+  if (root.has("tip") || root.has("protocol")) read_tip_and_protocol(root, scene, hamaker);
+  if (hamaker) {
+    if (!scene.tip && hamaker->has("tip")) throw hamaker->error("tip", "a tip Hamaker constant needs a \"tip\" block");
+    hamaker->finish();
+  }
+  if (const auto c = root.optional_object("cantilever")) read_cantilever(*c, scene);
+  if (scene.cantilever.mode != afm::CantileverMode::None && !scene.tip) {
+    throw root.error("cantilever", "a cantilever needs a \"tip\" and a \"protocol\"");
+  }
+  if (scene.tip && scene.tip->contact) {
+    const bool coupled = scene.cantilever.mode == afm::CantileverMode::Coupled;
+    const double w0 = scene.cantilever.params.omega0_rad_s;
+    scene.dem.other_surfaces.push_back(
+        {"tip", *scene.tip->contact, coupled ? scene.cantilever.k_c_N_m / (w0 * w0) : 0.0});
+  }
+
+  const JsonObject time = root.object("time");
+  if (time.has("dt_s") && time.value("dt_s").is_string()) {
+    time.string("dt_s", {"auto"});
+  } else if (time.has("dt_s")) {
+    scene.dem.dt_s = time.number("dt_s", Range::positive());
+  }
+  scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
+  const double dt = scene.dem.dt_s > 0.0 ? scene.dem.dt_s : dem::estimate_time_step(scene.dem).dt_recommended_s;
+  if (time.has("steps")) {
+    scene.steps = static_cast<std::uint64_t>(time.integer("steps", 0, INT64_MAX));
+  } else {
+    const double duration = scene.protocol ? time.number_or("duration_s", scene.protocol->duration_s(), Range::positive())
+                                           : time.number("duration_s", Range::positive());
+    scene.steps = static_cast<std::uint64_t>(std::ceil(duration / dt));
+  }
+  time.finish();
+
+  if (const auto o = root.optional_object("output")) {
+    scene.output.sample_every_steps = static_cast<std::uint64_t>(o->integer_or("sample_every_steps", 100, 1, INT64_MAX));
+    scene.output.trajectory_every_steps = static_cast<std::uint64_t>(o->integer_or("trajectory_every_steps", 0, 0, INT64_MAX));
+    o->finish();
+  }
+  root.finish();
+  return scene;
+}
+
+}  // namespace sootfit::io
