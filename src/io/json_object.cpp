@@ -1,5 +1,7 @@
 #include "sootfit/io/json_object.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -29,19 +31,80 @@ std::string Range::describe() const {
   return o.str();
 }
 
+namespace {
+
+// Index just past the value that starts at `pos` when it is an object or
+// array (matching brackets outside strings); npos if it is not one.
+std::size_t end_of_container(const std::string& text, std::size_t pos) {
+  if (pos >= text.size() || (text[pos] != '{' && text[pos] != '[')) return std::string::npos;
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = pos; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      ++depth;
+    } else if ((c == '}' || c == ']') && --depth == 0) {
+      return i + 1;
+    }
+  }
+  return text.size();
+}
+
+// Position of `"key"` as a key of the object whose members start at `from`
+// (just inside its opening brace): strings nested deeper are skipped.
+std::size_t find_key(const std::string& text, const std::string& key, std::size_t from, std::size_t to) {
+  int depth = 0;
+  for (std::size_t i = from; i < to; ++i) {
+    const char c = text[i];
+    if (c == '{' || c == '[') {
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      if (--depth < 0) return std::string::npos;
+    } else if (c == '"') {
+      std::size_t close = i + 1;
+      while (close < to && text[close] != '"') close += text[close] == '\\' ? 2 : 1;
+      if (depth == 0 && text.compare(i + 1, close - i - 1, key) == 0) {
+        std::size_t after = close + 1;
+        while (after < to && std::isspace(static_cast<unsigned char>(text[after]))) ++after;
+        if (after < to && text[after] == ':') return i;
+      }
+      i = close;
+    }
+  }
+  return std::string::npos;
+}
+
+}  // namespace
+
 int JsonSource::line_of(const std::string& dotted_key) const {
-  std::size_t pos = 0;
+  // Walk the dotted key object by object; a key that is missing gets the
+  // line of its parent. Only the outermost object is searched at each level.
+  std::size_t from = text.find('{'), to = text.size(), found = std::string::npos;
+  if (from == std::string::npos) return 0;
+  ++from;
   std::size_t start = 0;
   while (start <= dotted_key.size()) {
     const std::size_t dot = dotted_key.find('.', start);
     const std::string part = dotted_key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    const std::size_t found = text.find("\"" + part + "\"", pos);
-    if (found == std::string::npos) return 0;
-    pos = found;
+    const std::size_t at = find_key(text, part, from, to);
+    if (at == std::string::npos) break;
+    found = at;
     if (dot == std::string::npos) break;
+    std::size_t value = text.find(':', at) + 1;
+    while (value < text.size() && std::isspace(static_cast<unsigned char>(text[value]))) ++value;
+    const std::size_t end = end_of_container(text, value);
+    if (end == std::string::npos) break;
+    from = value + 1;
+    to = end;
     start = dot + 1;
   }
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
+  if (found == std::string::npos) return 0;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(found), '\n'));
 }
 
 json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& source) {

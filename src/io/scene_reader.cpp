@@ -84,7 +84,12 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
                                      : format_from_extension(resolved.string());
   const double unit = format == AggregateFormat::Xyz ? a.number("length_unit_m", Range::positive())
                                                      : a.number_or("length_unit_m", radius, Range::positive());
-  std::vector<Vec3> x = read_aggregate(resolved.string(), format, unit).positions_m;
+  std::vector<Vec3> x;
+  try {
+    x = read_aggregate(resolved.string(), format, unit).positions_m;
+  } catch (const InputError& e) {
+    throw a.error("file", std::string("cannot use the aggregate: ") + e.what());
+  }
   if (a.boolean_or("center_xy", false)) {
     Vec3 mean = Vec3::Zero();
     for (const Vec3& p : x) mean += p;
@@ -139,7 +144,7 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   params.geometry = shape == "sphere" ? afm::TipGeometry::sphere(tip.number("radius_m", Range::positive()))
                                       : afm::TipGeometry::published_pyramid(tip.number_or("scale_m", R, Range::positive()));
   if (const auto c = tip.optional_object("contact")) params.contact = read_contact(*c, true);
-  if (hamaker) params.hamaker = read_hamaker(*hamaker, "tip");
+  if (hamaker && hamaker->has("tip")) params.hamaker = read_hamaker(*hamaker, "tip");
   tip.finish();
 
   const JsonObject p = root.object("protocol");
@@ -159,6 +164,9 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   if (profile == "linear") {
     afm::LinearProfile lp;
     lp.approach_speed_m_s = p.number("approach_speed_m_s", Range::positive());
+    if (p.has("turnaround_s") && p.has("indentation_m")) {
+      throw p.error("turnaround_s", "give either turnaround_s or indentation_m, not both");
+    }
     if (p.has("turnaround_s")) {
       lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
     } else {
@@ -243,6 +251,9 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   if (root.has("tip") || root.has("protocol")) read_tip_and_protocol(root, scene, hamaker);
   if (hamaker) {
     if (!scene.tip && hamaker->has("tip")) throw hamaker->error("tip", "a tip Hamaker constant needs a \"tip\" block");
+    if (!scene.dem.substrate && hamaker->has("substrate")) {
+      throw hamaker->error("substrate", "a substrate Hamaker constant needs a \"substrate\" block");
+    }
     hamaker->finish();
   }
   if (const auto c = root.optional_object("cantilever")) read_cantilever(*c, scene);
@@ -264,6 +275,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   }
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
   const double dt = scene.dem.dt_s > 0.0 ? scene.dem.dt_s : dem::estimate_time_step(scene.dem).dt_recommended_s;
+  if (time.has("steps") && time.has("duration_s")) throw time.error("steps", "give either steps or duration_s, not both");
   if (time.has("steps")) {
     scene.steps = static_cast<std::uint64_t>(time.integer("steps", 0, INT64_MAX));
   } else {

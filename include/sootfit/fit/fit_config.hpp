@@ -1,0 +1,79 @@
+#pragma once
+// A fit configuration (fits/<name>/fit.json, documented in fits/README.md):
+// the scene, the measured curves and how their axes map onto the
+// simulation, the residual, the fitted parameters and the optimiser pipeline.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sootfit/fit/parameters.hpp"
+
+namespace sootfit::fit {
+
+enum class AxisMapping { Time, Displacement };
+enum class ModelSegment { Approach, Retract, Whole };
+
+struct CurveSpec {
+  std::string file;               // resolved path of the measured curve
+  std::string axis_column;        // optional hints for the curve reader
+  std::string force_column;
+  std::string segment;            // measured segment to use ("" = the only one)
+  ModelSegment model_segment = ModelSegment::Retract;
+  AxisMapping axis = AxisMapping::Displacement;
+  double time_scale = 1.0;        // simulated time = time_scale * measured time
+  double offset_m = 0.0;          // simulated displacement = measured + offset (or the fitted offset)
+  int offset_parameter = -1;      // index of the fitted offset in the parameter set, or -1
+  double force_sign = 1.0;        // multiplies the measured force (to make compression positive)
+  std::optional<double> noise_N;  // nullopt: estimated from the curve
+  nlohmann::json scene_overrides = nlohmann::json::object();  // dotted key -> value, for this curve
+};
+
+enum class ResidualKind { Pointwise, Features };
+
+struct ResidualSpec {
+  ResidualKind kind = ResidualKind::Pointwise;
+  int grid_points = 200;
+  std::vector<std::string> features;             // names, see features.hpp
+  std::map<std::string, double> feature_sigmas;  // overrides of the default scales
+  double rupture_threshold_N = 0.0;              // 0: 5 noise levels
+  std::string loss = "none";                     // none, huber, cauchy, soft_l1
+  double loss_scale = 1.0;                       // in units of sigma
+};
+
+struct StageSpec {
+  std::string method;          // "ceres" or an NLopt algorithm name, e.g. "LN_BOBYQA"
+  long max_evaluations = 200;  // forward-model runs
+  double max_seconds = 0.0;    // 0: no time budget
+  int max_iterations = 50;     // ceres
+  double relative_step = 0.01; // ceres: central-difference step in scaled units
+  int starts = 1;              // NLopt local methods: parallel multistart points
+  std::uint64_t seed = 1;      // stochastic methods and multistart
+  double tolerance = 1e-6;     // relative tolerance on the objective / parameters
+};
+
+struct FitConfig {
+  std::string path;                // the fit.json
+  std::string dir;                 // its folder: reports are written here
+  std::string scene_path;
+  nlohmann::json scene_document;   // with the configuration's scene_overrides applied
+  std::string scene_text;
+  std::vector<CurveSpec> curves;
+  ResidualSpec residual;
+  ParameterSet parameters;
+  std::vector<StageSpec> pipeline;
+  int threads = 0;                 // 0: all cores
+  bool covariance = true;
+};
+
+// Reads and checks a fit configuration; bad input throws InputError naming
+// the file, the key and what was expected.
+FitConfig read_fit_config(const std::string& path);
+
+// The NLopt algorithm names the configuration accepts.
+const std::vector<std::string>& nlopt_method_names();
+
+}  // namespace sootfit::fit

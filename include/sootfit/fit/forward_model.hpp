@@ -1,0 +1,80 @@
+#pragma once
+// The forward model as the fitter sees it: physical parameter values in,
+// residuals (divided by the noise level) out, one block per measured curve.
+// Scene -> Experiment -> apparent force -> mapped onto the measured axis.
+#include <atomic>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sootfit/afm/experiment.hpp"
+#include "sootfit/fit/fit_config.hpp"
+#include "sootfit/fit/fit_result.hpp"
+
+namespace sootfit::fit {
+
+// One measured curve, prepared for comparison.
+struct PreparedCurve {
+  CurveSpec spec;
+  std::string axis_label;        // "displacement_m" or "time_s"
+  std::vector<double> axis;      // measured axis (SI), in protocol order
+  std::vector<double> force_N;   // measured force, compression positive
+  double sigma_N;                // noise level used
+  bool sigma_estimated;
+  std::map<std::string, double> features;  // measured features (feature residual)
+  std::map<std::string, double> feature_sigma;
+  double rupture_threshold_N;
+};
+
+// The simulated counterpart of one curve on the measured axis.
+struct ModelCurve {
+  std::vector<double> force_N;  // at the measured axis points
+  std::map<std::string, double> features;
+};
+
+// Noise level of a curve from the spread of its point-to-point differences
+// (median absolute deviation, robust to the jumps of ruptures):
+// sigma = 1.4826 MAD(diff f) / sqrt(2).
+double estimate_noise(const std::vector<double>& force_N);
+
+// Linear interpolation on a non-decreasing grid, flat beyond its ends.
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at);
+
+class ForwardModel {
+ public:
+  explicit ForwardModel(const FitConfig& config);
+
+  std::size_t curves() const { return curves_.size(); }
+  const PreparedCurve& curve(std::size_t k) const { return curves_[k]; }
+  std::size_t residual_count(std::size_t k) const;
+  const ParameterSet& parameters() const { return config_.parameters; }
+  const FitConfig& config() const { return config_; }
+
+  // Scene of curve k at the physical parameter values theta.
+  afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta) const;
+  // Runs curve k's simulation at theta. Throws InstabilityError if it blows up.
+  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta) const;
+  // Residuals of curve k: (model - measured) / sigma, pointwise or per feature.
+  Eigen::VectorXd residuals(std::size_t k, const ModelCurve& model) const;
+
+  CurveComparison comparison(std::size_t k, const ModelCurve& model) const;
+  std::vector<FeatureComparison> feature_comparison(std::size_t k, const ModelCurve& model) const;
+
+ private:
+  const FitConfig& config_;
+  std::vector<PreparedCurve> curves_;
+};
+
+// The simulated apparent-force curve of a finished run on the measured axis
+// of `spec`: displacement = z_base(t) - z_base(0) (+ nothing: the offset is
+// applied to the measured side), or time / time_scale.
+struct SimulatedAxis {
+  std::vector<double> axis;
+  std::vector<double> force_N;
+};
+SimulatedAxis simulated_axis(const std::vector<afm::CurveSample>& curve, const CurveSpec& spec);
+
+}  // namespace sootfit::fit

@@ -1,0 +1,65 @@
+#pragma once
+// The fit objective over scaled parameters: residuals of every curve, the
+// record of every forward evaluation, and parallel batches of evaluations
+// whose results do not depend on the number of threads.
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sootfit/fit/forward_model.hpp"
+
+namespace sootfit::fit {
+
+// Runs tasks 0..n-1 on up to `threads` threads; results are stored by index.
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& task);
+
+struct Evaluation {
+  Eigen::VectorXd scaled;
+  Eigen::VectorXd residuals;  // all curves, stacked
+  double chi_square;          // sum of squares (inf when the forward run failed)
+  bool failed = false;        // the forward run became unstable
+};
+
+class Objective {
+ public:
+  Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop);
+
+  const ForwardModel& model() const { return model_; }
+  std::size_t residual_count() const { return n_residuals_; }
+  std::size_t curve_offset(std::size_t k) const { return offsets_[k]; }
+  int threads() const { return threads_; }
+  bool stop_requested() const { return stop_ && stop_->load(); }
+
+  // Evaluates points in parallel (each curve of each point is one task),
+  // records them in the order given, and returns them.
+  std::vector<Evaluation> evaluate(const std::vector<Eigen::VectorXd>& scaled_points);
+  Evaluation evaluate(const Eigen::VectorXd& scaled) { return evaluate(std::vector{scaled}).front(); }
+  // Evaluates without recording (callers that record themselves in a fixed order).
+  Evaluation compute(const Eigen::VectorXd& scaled) const;
+  void record(const Evaluation& e);
+
+  // Jacobian of all residuals by central differences with step h in scaled
+  // units: the 2n perturbed runs go in one parallel batch.
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& scaled, double h);
+
+  long evaluations() const { return static_cast<long>(history_.size()); }
+  long failures() const { return failures_; }
+  const std::vector<Evaluation>& history() const { return history_; }
+  // The best point so far (lowest chi-square, first in record order on ties).
+  const Evaluation& best() const { return history_[best_]; }
+
+ private:
+  const ForwardModel& model_;
+  int threads_;
+  const std::atomic<bool>* stop_;
+  std::size_t n_residuals_ = 0;
+  std::vector<std::size_t> offsets_;
+  std::vector<Evaluation> history_;
+  std::size_t best_ = 0;
+  long failures_ = 0;
+};
+
+}  // namespace sootfit::fit

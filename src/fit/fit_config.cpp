@@ -1,0 +1,180 @@
+#include "sootfit/fit/fit_config.hpp"
+
+#include <filesystem>
+
+#include "sootfit/io/json_object.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace sootfit::fit {
+
+using io::JsonObject;
+using io::Range;
+using nlohmann::json;
+
+const std::vector<std::string>& nlopt_method_names() {
+  static const std::vector<std::string> names = {"LN_BOBYQA", "LN_SBPLX",   "LN_NELDERMEAD", "LN_COBYLA",
+                                                 "GN_DIRECT_L", "GN_CRS2_LM", "GN_ISRES",      "G_MLSL_LDS"};
+  return names;
+}
+
+namespace {
+
+std::string resolve(const std::string& base_file, const std::string& relative) {
+  return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();
+}
+
+CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
+  CurveSpec s;
+  s.file = resolve(config.path, c.string("file"));
+  if (!std::filesystem::is_regular_file(s.file)) throw c.error("file", "no such curve file: " + s.file);
+  s.axis_column = c.string_or("axis_column", "");
+  s.force_column = c.string_or("force_column", "");
+  s.segment = c.string_or("segment", "");
+  const std::string model = c.string_or("model_segment", "retract", {"approach", "retract", "whole"});
+  s.model_segment = model == "approach" ? ModelSegment::Approach
+                    : model == "retract" ? ModelSegment::Retract : ModelSegment::Whole;
+  s.axis = c.string("axis", {"displacement", "time"}) == "time" ? AxisMapping::Time : AxisMapping::Displacement;
+  if (s.axis == AxisMapping::Time) {
+    s.time_scale = c.number_or("time_scale", 1.0, Range::positive());
+  } else {
+    s.offset_m = c.number_or("offset_m", 0.0, Range::any());
+    if (const auto fit_offset = c.optional_object("fit_offset")) {
+      FitParameter p{"curves." + std::to_string(index) + ".offset_m", s.offset_m,
+                     fit_offset->number("lower_m", Range::any()), fit_offset->number("upper_m", Range::any()),
+                     Scale::Linear};
+      if (!(p.lower < p.initial && p.initial < p.upper)) {
+        throw fit_offset->error("lower_m", "offset bounds must enclose offset_m strictly");
+      }
+      fit_offset->finish();
+      s.offset_parameter = static_cast<int>(params.size());
+      params.parameters.push_back(p);
+    }
+  }
+  s.force_sign = c.number_or("force_sign", 1.0, Range{-1.0, 1.0});
+  if (s.force_sign != 1.0 && s.force_sign != -1.0) throw c.error("force_sign", "expected 1 or -1");
+  if (c.has("noise_N") && c.value("noise_N").is_string()) {
+    c.string("noise_N", {"estimate"});
+  } else if (c.has("noise_N")) {
+    s.noise_N = c.number("noise_N", Range::positive());
+  }
+  if (c.has("scene_overrides")) {
+    s.scene_overrides = c.value("scene_overrides");
+    if (!s.scene_overrides.is_object()) throw c.error("scene_overrides", "expected an object of dotted.key: value");
+  }
+  c.finish();
+  return s;
+}
+
+FitParameter read_parameter(const JsonObject& params, const std::string& name, const json& scene,
+                            const std::string& scene_path) {
+  const json* current = io::find_dotted(scene, name);
+  if (current == nullptr || !current->is_number()) {
+    throw params.error(name, "unknown parameter: the scene " + scene_path +
+                                 " has no number at that key (parameters are dotted scene keys, e.g. contact.sliding.mu)");
+  }
+  const JsonObject p = params.object(name);
+  FitParameter f;
+  f.name = name;
+  f.lower = p.number("lower", Range::any());
+  f.upper = p.number("upper", Range::any());
+  if (!(f.lower < f.upper)) throw p.error("upper", "bounds reversed or empty: lower must be below upper");
+  f.initial = p.number_or("initial", current->get<double>(), Range::any());
+  if (!(f.lower <= f.initial && f.initial <= f.upper)) {
+    throw p.error("initial", "start value " + std::to_string(f.initial) + " lies outside the bounds [" +
+                                 std::to_string(f.lower) + ", " + std::to_string(f.upper) + "]");
+  }
+  const std::string scale = p.string_or("scale", f.lower > 0 ? "log" : "linear", {"log", "linear"});
+  f.scale = scale == "log" ? Scale::Log : Scale::Linear;
+  if (f.scale == Scale::Log && !(f.lower > 0)) throw p.error("scale", "log scale needs a positive lower bound");
+  p.finish();
+  return f;
+}
+
+StageSpec read_stage(const JsonObject& s) {
+  StageSpec st;
+  std::vector<std::string> methods = nlopt_method_names();
+  methods.insert(methods.begin(), "ceres");
+  st.method = s.string("method", methods);
+  st.max_evaluations = s.integer_or("max_evaluations", st.max_evaluations, 1, 100000000);
+  st.max_seconds = s.number_or("max_seconds", 0.0, Range::non_negative());
+  st.max_iterations = static_cast<int>(s.integer_or("max_iterations", st.max_iterations, 1, 100000));
+  st.relative_step = s.number_or("relative_step", st.relative_step, Range::positive());
+  st.starts = static_cast<int>(s.integer_or("starts", 1, 1, 1000));
+  st.seed = static_cast<std::uint64_t>(s.integer_or("seed", 1, 0, INT64_MAX));
+  st.tolerance = s.number_or("tolerance", st.tolerance, Range::positive());
+  s.finish();
+  return st;
+}
+
+}  // namespace
+
+FitConfig read_fit_config(const std::string& path) {
+  std::shared_ptr<io::JsonSource> source;
+  const json document = io::parse_json_file(path, source);
+  const JsonObject root(document, source, "");
+  FitConfig config;
+  config.path = path;
+  config.dir = std::filesystem::path(path).parent_path().string();
+  root.string_or("description", "");
+
+  config.scene_path = resolve(path, root.string("scene"));
+  {
+    std::shared_ptr<io::JsonSource> scene_source;
+    config.scene_document = io::parse_json_file(config.scene_path, scene_source);
+    config.scene_text = scene_source->text;
+  }
+  if (root.has("scene_overrides")) {
+    const JsonObject o = root.object("scene_overrides");
+    for (const auto& [key, value] : root.value("scene_overrides").items()) {
+      io::set_dotted(config.scene_document, key, value, path);
+      o.value(key);
+    }
+  }
+
+  if (root.has("parameters")) {
+    const JsonObject params = root.object("parameters");
+    for (const auto& [name, value] : root.value("parameters").items()) {
+      config.parameters.parameters.push_back(read_parameter(params, name, config.scene_document, config.scene_path));
+    }
+  }
+
+  const json& curves = root.value("curves");
+  if (!curves.is_array() || curves.empty()) throw root.error("curves", "expected a non-empty list of curve objects");
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const JsonObject c(curves[k], source, "curves." + std::to_string(k));
+    config.curves.push_back(read_curve(c, config, k, config.parameters));
+  }
+  if (config.parameters.size() == 0) throw root.error("parameters", "no parameter to fit");
+
+  const JsonObject r = root.object("residual");
+  ResidualSpec& res = config.residual;
+  res.kind = r.string("kind", {"pointwise", "features"}) == "features" ? ResidualKind::Features : ResidualKind::Pointwise;
+  res.grid_points = static_cast<int>(r.integer_or("grid_points", 200, 2, 1000000));
+  if (res.kind == ResidualKind::Features) {
+    const json& f = r.value("features");
+    if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
+    for (const auto& name : f) res.features.push_back(name.is_string() ? name.get<std::string>() : name.dump());
+  }
+  if (r.has("feature_sigmas")) {
+    const JsonObject fs = r.object("feature_sigmas");
+    for (const auto& [name, v] : r.value("feature_sigmas").items()) res.feature_sigmas[name] = fs.number(name, Range::positive());
+  }
+  res.rupture_threshold_N = r.number_or("rupture_threshold_N", 0.0, Range::non_negative());
+  res.loss = r.string_or("loss", "none", {"none", "huber", "cauchy", "soft_l1"});
+  res.loss_scale = r.number_or("loss_scale", 1.0, Range::positive());
+  r.finish();
+
+  const JsonObject opt = root.object("optimizer");
+  const json& stages = opt.value("pipeline");
+  if (!stages.is_array() || stages.empty()) throw opt.error("pipeline", "expected a non-empty list of stages");
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    config.pipeline.push_back(read_stage(JsonObject(stages[k], source, "optimizer.pipeline." + std::to_string(k))));
+  }
+  config.threads = static_cast<int>(opt.integer_or("threads", 0, 0, 1024));
+  config.covariance = opt.boolean_or("covariance", true);
+  opt.finish();
+  root.finish();
+  return config;
+}
+
+}  // namespace sootfit::fit

@@ -1,0 +1,209 @@
+#include "sootfit/fit/forward_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sootfit/core/errors.hpp"
+#include "sootfit/fit/features.hpp"
+#include "sootfit/io/measured_curve.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace sootfit::fit {
+
+double estimate_noise(const std::vector<double>& f) {
+  if (f.size() < 3) return 0.0;
+  std::vector<double> d;
+  for (std::size_t i = 1; i < f.size(); ++i) d.push_back(f[i] - f[i - 1]);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const double m = median(d);
+  for (double& v : d) v = std::abs(v - m);
+  return 1.4826 * median(d) / std::sqrt(2.0);
+}
+
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at) {
+  if (at <= x.front()) return y.front();
+  if (at >= x.back()) return y.back();
+  const auto hi = std::upper_bound(x.begin(), x.end(), at);
+  const std::size_t j = static_cast<std::size_t>(hi - x.begin());
+  const std::size_t i = j - 1;
+  const double w = x[j] > x[i] ? (at - x[i]) / (x[j] - x[i]) : 1.0;
+  return y[i] + w * (y[j] - y[i]);
+}
+
+SimulatedAxis simulated_axis(const std::vector<afm::CurveSample>& curve, const CurveSpec& spec) {
+  SimulatedAxis out;
+  if (curve.empty()) return out;
+  if (spec.axis == AxisMapping::Time) {
+    for (const afm::CurveSample& s : curve) {
+      out.axis.push_back(s.time_s / spec.time_scale);
+      out.force_N.push_back(s.force_apparent_N);
+    }
+    return out;
+  }
+  std::size_t begin = 0, end = curve.size();
+  const auto lowest = std::min_element(curve.begin(), curve.end(),
+                                       [](const auto& a, const auto& b) { return a.base_z_m < b.base_z_m; });
+  const std::size_t turn = static_cast<std::size_t>(lowest - curve.begin());
+  if (spec.model_segment == ModelSegment::Approach) end = turn + 1;
+  if (spec.model_segment == ModelSegment::Retract) begin = turn;
+  const double z0 = curve.front().base_z_m;
+  for (std::size_t i = begin; i < end; ++i) {
+    out.axis.push_back(curve[i].base_z_m - z0);
+    out.force_N.push_back(curve[i].force_apparent_N);
+  }
+  return out;
+}
+
+namespace {
+
+// Interpolation needs a non-decreasing axis: reverse a decreasing one and
+// make ties (a dwell) non-decreasing by a running maximum.
+SimulatedAxis ascending(SimulatedAxis s) {
+  if (s.axis.size() > 1 && s.axis.back() < s.axis.front()) {
+    std::reverse(s.axis.begin(), s.axis.end());
+    std::reverse(s.force_N.begin(), s.force_N.end());
+  }
+  for (std::size_t i = 1; i < s.axis.size(); ++i) s.axis[i] = std::max(s.axis[i], s.axis[i - 1]);
+  return s;
+}
+
+PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
+  io::CurveReadOptions options;
+  options.axis_column = spec.axis_column;
+  options.force_column = spec.force_column;
+  const io::MeasuredCurve m = io::read_measured_curve(spec.file, options);
+  const bool time_axis = m.axis == io::CurveAxis::Time;
+  if (time_axis != (spec.axis == AxisMapping::Time)) {
+    throw InputError(spec.file, "axis column '" + m.axis_column + "'",
+                     std::string("the fit configuration maps this curve as ") +
+                         (spec.axis == AxisMapping::Time ? "time" : "displacement") + " but the column holds " +
+                         (time_axis ? "time" : "a displacement"));
+  }
+  const io::CurveSegment* seg = nullptr;
+  if (spec.segment.empty()) {
+    if (m.segments.size() != 1) {
+      throw InputError(spec.file, "", "the curve has " + std::to_string(m.segments.size()) +
+                                          " segments: name one in the fit configuration (\"segment\")");
+    }
+    seg = &m.segments.front();
+  } else {
+    for (const auto& s : m.segments) {
+      if (s.name == spec.segment) seg = &s;
+    }
+    if (!seg) throw InputError(spec.file, "", "no segment named '" + spec.segment + "' in the curve");
+  }
+  PreparedCurve p;
+  p.spec = spec;
+  p.axis_label = time_axis ? "time_s" : "displacement_m";
+  p.axis = seg->axis;
+  for (double f : seg->force_N) p.force_N.push_back(spec.force_sign * f);
+  p.sigma_estimated = !spec.noise_N.has_value();
+  p.sigma_N = spec.noise_N ? *spec.noise_N : estimate_noise(p.force_N);
+  if (!(p.sigma_N > 0.0)) {
+    throw InputError(spec.file, "", "the estimated noise level is zero (a noiseless curve?): give noise_N in the fit configuration");
+  }
+  p.rupture_threshold_N = residual.rupture_threshold_N > 0 ? residual.rupture_threshold_N : 5.0 * p.sigma_N;
+  if (residual.kind == ResidualKind::Features) {
+    const auto all = curve_features(p.axis, p.force_N, p.rupture_threshold_N);
+    for (const std::string& name : residual.features) {
+      if (!all.count(name)) {
+        std::string known;
+        for (const auto& n : feature_names()) known += (known.empty() ? "" : ", ") + n;
+        throw InputError("fit configuration", "residual.features", "unknown feature '" + name + "'; known: " + known);
+      }
+      p.features[name] = all.at(name);
+      const auto given = residual.feature_sigmas.find(name);
+      p.feature_sigma[name] =
+          given != residual.feature_sigmas.end() ? given->second : default_feature_sigma(name, all.at(name), p.sigma_N);
+    }
+  }
+  return p;
+}
+
+}  // namespace
+
+ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
+  for (const CurveSpec& spec : config.curves) curves_.push_back(prepare(spec, config.residual));
+}
+
+std::size_t ForwardModel::residual_count(std::size_t k) const {
+  return config_.residual.kind == ResidualKind::Features ? config_.residual.features.size() : curves_[k].axis.size();
+}
+
+afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
+  nlohmann::json doc = config_.scene_document;
+  for (const auto& [key, value] : curves_[k].spec.scene_overrides.items()) io::set_dotted(doc, key, value, config_.path);
+  for (std::size_t p = 0; p < config_.parameters.size(); ++p) {
+    const std::string& name = config_.parameters.parameters[p].name;
+    if (name.rfind("curves.", 0) == 0) continue;  // an axis offset, not a scene value
+    io::set_dotted(doc, name, theta[static_cast<Eigen::Index>(p)], config_.scene_path);
+  }
+  return io::read_scene_json(doc, config_.scene_path, config_.scene_text);
+}
+
+ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta) const {
+  const PreparedCurve& c = curves_[k];
+  const afm::Scene s = scene(k, theta);
+  if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
+  afm::Experiment experiment(s);
+  const afm::ExperimentResult run = experiment.run();
+  const SimulatedAxis sim = ascending(simulated_axis(run.curve, c.spec));
+  const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
+  ModelCurve model;
+  for (double x : c.axis) {
+    const double at = c.spec.axis == AxisMapping::Time ? x : x + offset;
+    model.force_N.push_back(interpolate(sim.axis, sim.force_N, at));
+  }
+  if (config_.residual.kind == ResidualKind::Features) {
+    model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N);
+  }
+  return model;
+}
+
+Eigen::VectorXd ForwardModel::residuals(std::size_t k, const ModelCurve& model) const {
+  const PreparedCurve& c = curves_[k];
+  Eigen::VectorXd r(static_cast<Eigen::Index>(residual_count(k)));
+  if (config_.residual.kind == ResidualKind::Features) {
+    for (std::size_t i = 0; i < config_.residual.features.size(); ++i) {
+      const std::string& name = config_.residual.features[i];
+      r[static_cast<Eigen::Index>(i)] = (model.features.at(name) - c.features.at(name)) / c.feature_sigma.at(name);
+    }
+  } else {
+    for (std::size_t i = 0; i < c.axis.size(); ++i) {
+      r[static_cast<Eigen::Index>(i)] = (model.force_N[i] - c.force_N[i]) / c.sigma_N;
+    }
+  }
+  return r;
+}
+
+CurveComparison ForwardModel::comparison(std::size_t k, const ModelCurve& model) const {
+  const PreparedCurve& c = curves_[k];
+  CurveComparison out;
+  out.name = c.spec.file;
+  out.axis_label = c.axis_label;
+  out.axis = c.axis;
+  out.measured_N = c.force_N;
+  out.fitted_N = model.force_N;
+  for (std::size_t i = 0; i < c.axis.size(); ++i) out.residual.push_back((model.force_N[i] - c.force_N[i]) / c.sigma_N);
+  out.sigma_N = c.sigma_N;
+  out.sigma_estimated = c.sigma_estimated;
+  return out;
+}
+
+std::vector<FeatureComparison> ForwardModel::feature_comparison(std::size_t k, const ModelCurve& model) const {
+  const PreparedCurve& c = curves_[k];
+  std::vector<FeatureComparison> out;
+  const auto fitted = model.features.empty() ? curve_features(c.axis, model.force_N, c.rupture_threshold_N) : model.features;
+  const auto measured = curve_features(c.axis, c.force_N, c.rupture_threshold_N);
+  for (const std::string& name : feature_names()) {
+    const auto s = c.feature_sigma.find(name);
+    out.push_back({c.spec.file, name, measured.at(name), fitted.at(name),
+                   s != c.feature_sigma.end() ? s->second : default_feature_sigma(name, measured.at(name), c.sigma_N)});
+  }
+  return out;
+}
+
+}  // namespace sootfit::fit

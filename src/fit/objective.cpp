@@ -1,0 +1,126 @@
+#include "sootfit/fit/objective.hpp"
+
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "sootfit/core/errors.hpp"
+
+namespace sootfit::fit {
+
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& task) {
+  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(std::max(threads, 1)));
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < n; ++i) task(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w) {
+    pool.emplace_back([&]() {
+      for (std::size_t i = next++; i < n; i = next++) {
+        try {
+          task(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (!error) error = std::current_exception();
+        }
+      }
+    });
+  }
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+Objective::Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop)
+    : model_(model),
+      threads_(threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
+      stop_(stop) {
+  for (std::size_t k = 0; k < model.curves(); ++k) {
+    offsets_.push_back(n_residuals_);
+    n_residuals_ += model.residual_count(k);
+  }
+}
+
+namespace {
+
+// A failed (unstable) forward run counts as a very poor fit.
+constexpr double kFailedResidual = 1e6;
+
+}  // namespace
+
+std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& points) {
+  const std::size_t n_curves = model_.curves();
+  std::vector<Evaluation> out(points.size());
+  std::vector<char> failed(points.size() * n_curves, 0);
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    out[p].scaled = points[p];
+    out[p].residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
+  }
+  const ParameterSet& params = model_.parameters();
+  parallel_for(points.size() * n_curves, threads_, [&](std::size_t task) {
+    const std::size_t p = task / n_curves, k = task % n_curves;
+    const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
+    try {
+      const ModelCurve curve = model_.simulate(k, params.physical(points[p]));
+      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) = model_.residuals(k, curve);
+    } catch (const InstabilityError&) {
+      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      failed[task] = 1;
+    }
+  });
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    for (std::size_t k = 0; k < n_curves; ++k) out[p].failed = out[p].failed || failed[p * n_curves + k];
+    out[p].chi_square = out[p].residuals.squaredNorm();
+    record(out[p]);
+  }
+  return out;
+}
+
+Evaluation Objective::compute(const Eigen::VectorXd& scaled) const {
+  Evaluation e;
+  e.scaled = scaled;
+  e.residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
+  const Eigen::VectorXd theta = model_.parameters().physical(scaled);
+  for (std::size_t k = 0; k < model_.curves(); ++k) {
+    const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
+    try {
+      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) = model_.residuals(k, model_.simulate(k, theta));
+    } catch (const InstabilityError&) {
+      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      e.failed = true;
+    }
+  }
+  e.chi_square = e.residuals.squaredNorm();
+  return e;
+}
+
+Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
+  const Eigen::Index n = u.size();
+  std::vector<Eigen::VectorXd> points;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    for (double sign : {1.0, -1.0}) {
+      Eigen::VectorXd v = u;
+      v[k] += sign * h;
+      points.push_back(v);
+    }
+  }
+  const std::vector<Evaluation> runs = evaluate(points);
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(n_residuals_), n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    J.col(k) = (runs[2 * k].residuals - runs[2 * k + 1].residuals) / (2.0 * h);
+  }
+  return J;
+}
+
+void Objective::record(const Evaluation& e) {
+  history_.push_back(e);
+  if (e.failed) ++failures_;
+  if (history_.size() == 1 || e.chi_square < history_[best_].chi_square) best_ = history_.size() - 1;
+}
+
+}  // namespace sootfit::fit
