@@ -1,0 +1,66 @@
+// sootfit fit FIT_CONFIG: fits scene parameters to measured curves and
+// writes the report into the fit's folder.
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "sootfit/fit/fitter.hpp"
+#include "sootfit/fit/report.hpp"
+
+namespace sootfit::cli {
+
+namespace {
+
+struct FitCommandOptions {
+  std::string config;
+  std::string out_dir;
+  int threads = 0;
+  bool quiet = false;
+};
+
+int run_fit_command(const FitCommandOptions& o) {
+  const fit::FitConfig config = fit::read_fit_config(o.config);
+  install_stop_handlers();
+  fit::FitOptions options;
+  options.threads = o.threads;
+  options.stop = &stop_requested();
+  if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "fit: " << line << "\n"; };
+  const fit::FitResult result = fit::run_fit(config, options);
+  const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
+  std::filesystem::create_directories(dir);
+  const fit::ReportPaths paths = fit::write_fit_report(dir, result);
+
+  const fit::FitStatistics& s = result.statistics;
+  std::cout << "fit: " << s.method << ", " << s.n_evaluations << " forward runs, chi-square " << s.chi_square
+            << " (reduced " << s.reduced_chi_square << "), " << s.wall_seconds << " s\n";
+  for (const fit::ParameterResult& p : result.parameters) {
+    std::cout << "  " << p.name << " = " << p.value;
+    if (p.identifiable && p.stderr_ == p.stderr_) std::cout << " +- " << p.stderr_;
+    if (!p.identifiable) std::cout << " (not identifiable from these data)";
+    std::cout << (p.unit.empty() ? "" : " " + p.unit) << "\n";
+  }
+  std::cout << "report: " << paths.markdown << "\n";
+  if (!s.complete) {
+    std::cerr << "fit: incomplete (" << s.termination << "); the report holds the best point so far\n";
+    return stop_requested().load() ? 130 : 4;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command add_fit(CLI::App& app) {
+  auto o = std::make_shared<FitCommandOptions>();
+  CLI::App* sub = app.add_subcommand("fit", "Fit scene parameters to measured force curves (Ceres and NLopt)");
+  sub->add_option("config", o->config, "Fit configuration (fits/<name>/fit.json; format in fits/README.md)")->required();
+  sub->add_option("-o,--out", o->out_dir, "Report folder (default: the configuration's folder)");
+  sub->add_option("-j,--threads", o->threads, "Parallel forward runs (default: the configuration's, else all cores)");
+  sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
+  sub->footer(
+      "Writes report.md, report.json, report.h5, fit.png and convergence.png. Exit codes: 0 converged,\n"
+      "2 bad input, 3 unstable simulation, 4 budget ran out before converging, 130 interrupted\n"
+      "(the report then holds the best point so far, marked incomplete).");
+  return [sub, o]() { return sub->parsed() ? run_fit_command(*o) : -1; };
+}
+
+}  // namespace sootfit::cli

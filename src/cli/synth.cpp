@@ -1,0 +1,65 @@
+// sootfit synth SCENE --set k=v --noise SIGMA --seed S -o curve.csv: a
+// synthetic measured curve (apparent force plus Gaussian noise) in the CSV
+// form the fitter reads.
+#include <iomanip>
+#include <iostream>
+
+#include "commands.hpp"
+#include "sootfit/afm/experiment.hpp"
+#include "sootfit/core/atomic_file.hpp"
+#include "sootfit/core/errors.hpp"
+#include "sootfit/dem/random.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace sootfit::cli {
+
+namespace {
+
+struct SynthOptions {
+  std::string scene;
+  std::vector<std::string> sets;
+  double noise_N = 0.0;
+  std::uint64_t seed = 1;
+  std::string out = "curve.csv";
+};
+
+int run_synth(const SynthOptions& o) {
+  if (!(o.noise_N >= 0.0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
+  std::vector<io::SceneOverride> overrides;
+  std::string settings;
+  for (const std::string& s : o.sets) {
+    overrides.push_back(io::SceneOverride::parse(s));
+    settings += " --set " + s;
+  }
+  const afm::Scene scene = io::read_scene(o.scene, overrides);
+  if (!scene.tip) throw InputError(o.scene, "tip", "a synthetic force curve needs a scene with a tip and a protocol");
+  afm::Experiment experiment(scene);
+  const afm::ExperimentResult result = experiment.run();
+  Random rng(o.seed);
+  const double z0 = result.curve.front().base_z_m;
+  write_file_atomic(o.out, [&](std::ostream& out) {
+    out << "# sootfit synth " << o.scene << settings << " --noise " << o.noise_N << " --seed " << o.seed << "\n";
+    out << "# displacement_m is the base (or prescribed tip) height relative to its start\n";
+    out << "time_s,displacement_m,force_N\n" << std::setprecision(17);
+    for (const afm::CurveSample& s : result.curve) {
+      out << s.time_s << ',' << s.base_z_m - z0 << ',' << s.force_apparent_N + o.noise_N * rng.normal() << '\n';
+    }
+  });
+  std::cout << "synth: " << result.curve.size() << " samples, noise " << o.noise_N << " N, written to " << o.out << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Command add_synth(CLI::App& app) {
+  auto o = std::make_shared<SynthOptions>();
+  CLI::App* sub = app.add_subcommand("synth", "Make a synthetic measured curve from a scene (with Gaussian noise)");
+  sub->add_option("scene", o->scene, "Scene file")->required();
+  sub->add_option("--set", o->sets, "Scene value to use: dotted.key=value (repeatable), e.g. the true parameters");
+  sub->add_option("--noise", o->noise_N, "Standard deviation of the Gaussian noise added to the force, N");
+  sub->add_option("--seed", o->seed, "Seed of the noise");
+  sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N)");
+  return [sub, o]() { return sub->parsed() ? run_synth(*o) : -1; };
+}
+
+}  // namespace sootfit::cli
