@@ -28,6 +28,8 @@ sootfit_require(GTest libgtest-dev)
 sootfit_require(nlohmann_json nlohmann-json3-dev)
 sootfit_require(CLI11 libcli11-dev CONFIG)
 
+# sqrt without errno handling: same results, fewer branches in the force loops.
+add_compile_options(-fno-math-errno)
 set(SOOTFIT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 # The library: every layer under src/ except the command-line front end.

@@ -77,6 +77,7 @@ TipBody::TipBody(const TipParams& params, const Protocol& protocol, double x_m, 
     const bool sphere = params_.geometry.shape == TipShape::Sphere;
     params_.hamaker->geometry = sphere ? dem::HamakerGeometry::SphereSphere : dem::HamakerGeometry::SpherePlane;
     params_.hamaker->partner_radius_m = sphere ? params_.geometry.radius_m : 0.0;
+    hamaker_.emplace(*params_.hamaker, radius_m);
   }
   double size = params_.geometry.radius_m * 2.0;
   for (const Vec3& b : params_.geometry.base_m) size = std::max(size, b.norm());
@@ -126,7 +127,7 @@ void TipBody::loop(dem::ParticleState& s, double hist_dt) {
         in_contact_[i] = 0;
       }
     }
-    if constexpr (kHamaker) f -= params_.hamaker->attraction(radius_, gap) * sp.normal;
+    if constexpr (kHamaker) f -= (*hamaker_)(gap) * sp.normal;
     s.f[i] += f;
     force_z_ -= f.z();
   }

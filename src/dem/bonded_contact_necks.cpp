@@ -6,10 +6,13 @@ BondedContactNecks::BondedContactNecks(const ContactParams& params, std::vector<
     : NeckModel(std::move(necks)), params_(params), radius_(radius_m), history_(necks_.size()) {}
 
 void BondedContactNecks::add_forces(ParticleState& state, double hist_dt) {
-  with_modes(params_, [&]<class M>() { add_forces_impl<M>(state, hist_dt); });
+  with_modes(params_, [&]<class M>() {
+    if (breakable_) add_forces_impl<M, true>(state, hist_dt);
+    else add_forces_impl<M, false>(state, hist_dt);
+  });
 }
 
-template <class M>
+template <class M, bool kTrackEnergy>
 void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
   for (std::size_t k = 0; k < necks_.size(); ++k) {
     const int i = necks_[k].i;
@@ -22,8 +25,10 @@ void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
     s.f[j] -= cf.force_i;
     s.tau[i] += cf.torque_i;
     s.tau[j] += cf.torque_j;
-    const double xi_n = dist - 2.0 * radius_;
-    energy_[k] = (xi_n > 0.0 ? 0.5 * params_.k_n * xi_n * xi_n : 0.0) + history_energy(params_, history_[k]);
+    if constexpr (kTrackEnergy) {
+      const double xi_n = dist - 2.0 * radius_;
+      energy_[k] = (xi_n > 0.0 ? 0.5 * params_.k_n * xi_n * xi_n : 0.0) + history_energy(params_, history_[k]);
+    }
   }
 }
 

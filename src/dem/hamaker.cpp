@@ -17,7 +17,9 @@ double sphere_sphere_attraction(double A, double R1, double R2, double h) {
   const double b = a + 4.0 * R1 * R2;
   const double da = 2.0 * h + 2.0 * (R1 + R2);  // d/dh of both a and b
   const double p = 2.0 * R1 * R2;
-  const double dbracket = -p * da / (a * a) - p * da / (b * b) + da / a - da / b;
+  const double ia = 1.0 / a, ib = 1.0 / b;
+  // d/dh of the bracket: -p da/a^2 - p da/b^2 + da/a - da/b
+  const double dbracket = da * (ia - ib - p * (ia * ia + ib * ib));
   return -(A / 6.0) * dbracket;
 }
 
@@ -45,6 +47,8 @@ double raw_potential(const HamakerLaw& law, double R, double h) {
 }
 
 }  // namespace
+
+double HamakerLaw::unsaturated_attraction(double R, double h) const { return raw_attraction(*this, R, h); }
 
 double HamakerLaw::attraction(double R, double h) const {
   if (h >= cutoff_gap_m) return 0.0;

@@ -1,6 +1,7 @@
 #include "sootfit/dem/necks.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "sootfit/dem/neck_models.hpp"
 
@@ -9,6 +10,7 @@ namespace sootfit::dem {
 NeckModel::NeckModel(std::vector<Neck> necks) : necks_(std::move(necks)), energy_(necks_.size(), 0.0) {
   for (Neck& n : necks_) {
     if (n.i > n.j) std::swap(n.i, n.j);
+    breakable_ = breakable_ || std::isfinite(n.e_crit_J);
   }
 }
 
@@ -23,6 +25,7 @@ std::unique_ptr<NeckModel> NeckModel::create(const NeckParams& params, std::vect
 
 std::vector<NeckBreak> NeckModel::break_overstressed(double time_s) {
   std::vector<NeckBreak> breaks;
+  if (!breakable_) return breaks;
   std::vector<std::size_t> broken;
   for (std::size_t k = 0; k < necks_.size(); ++k) {
     if (energy_[k] >= necks_[k].e_crit_J) {

@@ -6,7 +6,9 @@ namespace sootfit::dem {
 
 PairForces::PairForces(std::optional<ContactParams> contact, std::optional<HamakerLaw> hamaker, PairList& pairs,
                        double radius_m)
-    : contact_(contact), hamaker_(hamaker), pairs_(pairs), radius_(radius_m) {}
+    : contact_(contact), pairs_(pairs), radius_(radius_m) {
+  if (hamaker) hamaker_.emplace(*hamaker, radius_m);
+}
 
 std::string PairForces::name() const {
   std::string s;
@@ -53,7 +55,7 @@ void PairForces::loop(ParticleState& s, double hist_dt) {
       }
     }
     if constexpr (kHamaker) {
-      f_i -= (hamaker_->attraction(R, dist - 2.0 * R) / dist) * d;
+      f_i -= ((*hamaker_)(dist - 2.0 * R) / dist) * d;
     }
     s.f[e.i] += f_i;
     s.f[e.j] -= f_i;
@@ -68,7 +70,7 @@ double PairForces::potential_energy(const ParticleState& s) const {
     if (contact_ && !p.bonded && gap < 0.0) {
       e += 0.5 * contact_->k_n * gap * gap + history_energy(*contact_, p.history);
     }
-    if (hamaker_) e += hamaker_->potential(R, gap);
+    if (hamaker_) e += hamaker_->law().potential(R, gap);
   }
   return e;
 }

@@ -4,7 +4,10 @@ namespace sootfit::dem {
 
 SubstrateForces::SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m)
     : params_(params), radius_(radius_m), history_(n_particles), in_contact_(n_particles, 0) {
-  if (params_.hamaker) params_.hamaker->geometry = HamakerGeometry::SpherePlane;
+  if (params_.hamaker) {
+    params_.hamaker->geometry = HamakerGeometry::SpherePlane;
+    hamaker_.emplace(*params_.hamaker, radius_m);
+  }
 }
 
 void SubstrateForces::add_forces(ParticleState& state, double hist_dt) {
@@ -36,7 +39,7 @@ void SubstrateForces::loop(ParticleState& s, double hist_dt) {
         in_contact_[i] = 0;
       }
     }
-    if constexpr (kHamaker) f.z() -= params_.hamaker->attraction(radius_, gap);
+    if constexpr (kHamaker) f.z() -= (*hamaker_)(gap);
     s.f[i] += f;
     reaction_ -= f;
   }

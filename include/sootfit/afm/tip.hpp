@@ -75,6 +75,7 @@ class TipBody final : public dem::Interaction {
   double velocity_z() const;
 
   TipParams params_;
+  std::optional<dem::HamakerForce> hamaker_;
   Protocol protocol_;
   std::optional<CoupledCantilever> cantilever_;
   double radius_;

@@ -102,9 +102,9 @@ inline Vec3 vector_spring(Vec3& xi, const Vec3& n, const Vec3& vel, const Contac
                           double hist_dt, double f_n) {
   const double len2 = xi.squaredNorm();
   if (len2 > 0.0) {
-    xi -= xi.dot(n) * n;
-    const double proj2 = xi.squaredNorm();
-    if (proj2 > 0.0) xi *= std::sqrt(len2 / proj2);
+    const double along = xi.dot(n);
+    const double proj2 = len2 - along * along;  // |xi - (xi.n) n|^2
+    if (proj2 > 0.0) xi = (xi - along * n) * std::sqrt(len2 / proj2);
   }
   xi += vel * hist_dt;
   Vec3 f0 = -p.k * xi - p.gamma * vel;
@@ -140,8 +140,8 @@ inline double twist_spring(double& xi, double vel, const ContactModeParams& p, d
 // (the time step; 0 to evaluate without advancing them). Coulomb == false is
 // the bonded neck: no friction limit.
 template <class M, bool Coulomb>
-ContactForce contact_force(const ContactParams& p, const ContactPoint& c, ContactHistory& h,
-                           double hist_dt) {
+[[gnu::always_inline]] inline ContactForce contact_force(const ContactParams& p, const ContactPoint& c,
+                                                         ContactHistory& h, double hist_dt) {
   ContactForce out;
   const Vec3& n = c.n;
   const double v_n = -(c.v_i - c.v_j).dot(n);
@@ -149,8 +149,14 @@ ContactForce contact_force(const ContactParams& p, const ContactPoint& c, Contac
   out.normal_force = f_n;
   out.force_i = f_n * n;
 
+  // n x w of both bodies, shared by the sliding and rolling velocities.
+  [[maybe_unused]] Vec3 nxw_i, nxw_j;
+  if constexpr (M::sliding || M::rolling) {
+    nxw_i = n.cross(c.w_i);
+    nxw_j = n.cross(c.w_j);
+  }
   if constexpr (M::sliding) {
-    const Vec3 v_c = c.v_i - c.v_j + c.lever_i * n.cross(c.w_i) + c.lever_j * n.cross(c.w_j);
+    const Vec3 v_c = c.v_i - c.v_j + c.lever_i * nxw_i + c.lever_j * nxw_j;
     const Vec3 v_t = v_c - v_c.dot(n) * n;
     const Vec3 f_t = detail::vector_spring<Coulomb>(h.xi_t, n, v_t, p.sliding, hist_dt, f_n);
     out.force_i += f_t;
@@ -159,7 +165,7 @@ ContactForce contact_force(const ContactParams& p, const ContactPoint& c, Contac
     out.torque_j -= c.lever_j * nxf;
   }
   if constexpr (M::rolling) {
-    const Vec3 v_r = -c.lever_roll * (n.cross(c.w_i) - n.cross(c.w_j));
+    const Vec3 v_r = -c.lever_roll * (nxw_i - nxw_j);
     const Vec3 f_r = detail::vector_spring<Coulomb>(h.xi_r, n, v_r, p.rolling, hist_dt, f_n);
     const Vec3 t_r = c.lever_roll * n.cross(f_r);
     out.torque_i += t_r;
@@ -194,7 +200,7 @@ inline ContactPoint sphere_pair_contact(const Vec3& d, double dist, double radiu
                                         const Vec3& v_j, const Vec3& w_i, const Vec3& w_j) {
   const double overlap = 2.0 * radius - dist;
   const double lever = radius - 0.5 * overlap;
-  return ContactPoint{d / dist, overlap, lever, lever, lever, radius, v_i, v_j, w_i, w_j};
+  return ContactPoint{d * (1.0 / dist), overlap, lever, lever, lever, radius, v_i, v_j, w_i, w_j};
 }
 
 // Geometry of a sphere against a non-rotating surface moving at v_surface:

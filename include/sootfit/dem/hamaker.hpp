@@ -38,6 +38,28 @@ struct HamakerLaw {
   // Potential consistent with attraction() inside the cut-off: U(h) for h >= h0,
   // continued linearly below h0.
   double potential(double R_m, double h_m) const;
+  // The unsaturated formula of this law's geometry at gap h.
+  double unsaturated_attraction(double R_m, double h_m) const;
+};
+
+// A HamakerLaw bound to the particle radius, for force loops: the same
+// values as HamakerLaw::attraction, with the saturated force below h0
+// computed once.
+class HamakerForce {
+ public:
+  HamakerForce(const HamakerLaw& law, double radius_m)
+      : law_(law), radius_(radius_m), saturated_(law.unsaturated_attraction(radius_m, law.h0_m)) {}
+  double operator()(double h_m) const {
+    if (h_m >= law_.cutoff_gap_m) return 0.0;
+    if (h_m <= law_.h0_m) return saturated_;
+    return law_.unsaturated_attraction(radius_, h_m);
+  }
+  const HamakerLaw& law() const { return law_; }
+
+ private:
+  HamakerLaw law_;
+  double radius_;
+  double saturated_;
 };
 
 }  // namespace sootfit::dem

@@ -19,7 +19,7 @@ class BondedContactNecks final : public NeckModel {
   std::string name() const override { return "bonded_contact"; }
 
  private:
-  template <class M>
+  template <class M, bool kTrackEnergy>
   void add_forces_impl(ParticleState& state, double hist_dt);
   void erase_model_data(std::size_t k) override;
 

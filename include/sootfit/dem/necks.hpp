@@ -57,8 +57,10 @@ class NeckModel {
   std::vector<NeckBreak> break_overstressed(double time_s);
 
   const std::vector<Neck>& necks() const { return necks_; }
-  // Stored energy of neck k as of the last add_forces.
+  // Stored energy of neck k as of the last add_forces (tracked only when some
+  // neck can break, i.e. has a finite E_crit).
   double stored_energy(std::size_t k) const { return energy_[k]; }
+  bool breakable() const { return breakable_; }
   // The intact necks as sorted (i < j) pairs.
   std::vector<PairIndex> bonded_pairs() const;
 
@@ -68,6 +70,7 @@ class NeckModel {
 
   std::vector<Neck> necks_;
   std::vector<double> energy_;
+  bool breakable_ = false;
 };
 
 }  // namespace sootfit::dem

@@ -23,7 +23,7 @@ class PairForces final : public Interaction {
   void loop(ParticleState& state, double hist_dt);
 
   std::optional<ContactParams> contact_;
-  std::optional<HamakerLaw> hamaker_;
+  std::optional<HamakerForce> hamaker_;
   PairList& pairs_;
   double radius_;
 };

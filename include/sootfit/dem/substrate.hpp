@@ -30,6 +30,7 @@ class SubstrateForces final : public Interaction {
   void loop(ParticleState& state, double hist_dt);
 
   SubstrateParams params_;
+  std::optional<HamakerForce> hamaker_;
   double radius_;
   std::vector<ContactHistory> history_;  // one per particle
   std::vector<char> in_contact_;
