@@ -14,6 +14,8 @@ using Command = std::function<int()>;
 Command add_simulate(CLI::App& app);
 Command add_fit(CLI::App& app);
 Command add_synth(CLI::App& app);
+Command add_recover(CLI::App& app);
+Command add_aggregate(CLI::App& app);
 
 // Set by SIGINT / SIGTERM; long runs poll it and stop with what they have.
 std::atomic<bool>& stop_requested();

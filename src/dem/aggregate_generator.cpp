@@ -99,13 +99,12 @@ bool touches(const Vec3& p, const Vec3& q) {
 }
 
 struct Builder {
-  double df, kf;
-  std::vector<double> rg2_target;  // (n / kf)^(2 / Df), index n
+  std::vector<double> rg2_target;  // target Rg^2 / R^2 = (n / kf)^(2 / Df), index n
   Random rng;
 
-  Builder(const AggregateTarget& t) : df(t.fractal_dimension), kf(t.prefactor), rng(t.seed) {
-    rg2_target.resize(static_cast<std::size_t>(t.n) + 1, 0.0);
-    for (int n = 1; n <= t.n; ++n) rg2_target[n] = std::pow(static_cast<double>(n) / kf, 2.0 / df);
+  explicit Builder(const AggregateTarget& t) : rg2_target(static_cast<std::size_t>(t.n) + 1, 0.0), rng(t.seed) {
+    for (int n = 1; n <= t.n; ++n)
+      rg2_target[n] = std::pow(static_cast<double>(n) / t.prefactor, 2.0 / t.fractal_dimension);
   }
 
   // ---- Tunable particle-cluster aggregation -------------------------------

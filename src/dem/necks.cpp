@@ -29,7 +29,7 @@ std::vector<NeckBreak> NeckModel::break_overstressed(double time_s) {
   std::vector<std::size_t> broken;
   for (std::size_t k = 0; k < necks_.size(); ++k) {
     if (energy_[k] >= necks_[k].e_crit_J) {
-      breaks.push_back({time_s, necks_[k].i, necks_[k].j, energy_[k]});
+      breaks.push_back({time_s, necks_[k].i, necks_[k].j, energy_[k], necks_[k].e_crit_J});
       broken.push_back(k);
     }
   }

@@ -10,9 +10,13 @@ namespace sootfit::dem {
 
 namespace {
 
-// A particle that moves more than this fraction of its radius in one step
-// cannot be resolved by the contact springs: the run has gone unstable.
+// A particle that moves more than this fraction of its radius (or more than
+// the smallest Hamaker h0) in one step cannot be resolved by the contact
+// springs and the steep Hamaker force: the run has gone unstable.
 constexpr double kMaxStepFraction = 0.1;
+// A neck whose stored energy overshoots its E_crit by more than this factor
+// within the step it breaks was not resolved by the time step.
+constexpr double kMaxRuptureOvershoot = 10.0;
 
 std::string seconds(double s) {
   std::ostringstream o;
@@ -36,15 +40,15 @@ Simulation::Simulation(const SimulationSpec& spec)
     throw std::invalid_argument("velocities and angular velocities must have one entry per particle");
   }
   const double R = particles_.radius_m;
+  max_step_m_ = kMaxStepFraction * R;
+  if (spec.hamaker) max_step_m_ = std::min(max_step_m_, spec.hamaker->h0_m);
+  if (spec.substrate && spec.substrate->hamaker) max_step_m_ = std::min(max_step_m_, spec.substrate->hamaker->h0_m);
 
   if (spec.dt_s > 0.0) {
     dt_s_ = spec.dt_s;
     if (spec.enforce_stability_limit && dt_s_ > estimate_.dt_stability_limit_s) {
       throw InstabilityError("time step dt = " + seconds(dt_s_) + " is above the stability limit " +
-                             seconds(estimate_.dt_stability_limit_s) + " set by the " +
-                             (2.0 / estimate_.omega_max_rad_s <= 2.0 / estimate_.damping_rate_max_1_s
-                                  ? estimate_.omega_source
-                                  : estimate_.damping_source) +
+                             seconds(estimate_.dt_stability_limit_s) + " set by the " + estimate_.limit_source +
                              "; use dt <= " + seconds(estimate_.dt_recommended_s) +
                              " (or leave dt out to choose it automatically)");
     }
@@ -137,6 +141,7 @@ void Simulation::step() {
     for (const NeckBreak& b : necks_->break_overstressed(time_s_)) {
       if (pair_list_) pair_list_->unbond(b.i, b.j);
       breaks_.push_back(b);
+      check_rupture_resolved(b);
     }
   }
 }
@@ -145,21 +150,36 @@ void Simulation::run(std::uint64_t steps) {
   for (std::uint64_t s = 0; s < steps; ++s) step();
 }
 
+void Simulation::check_rupture_resolved(const NeckBreak& b) const {
+  // A resolved rupture crosses E_crit by a small step; a step so large that
+  // the stored energy jumps far past it is the integration blowing up.
+  const double e_crit = b.e_crit_J;
+  if (!(e_crit > 0.0) || b.energy_J <= kMaxRuptureOvershoot * e_crit) return;
+  std::ostringstream msg;
+  msg << "simulation became unstable at step " << steps_ << " (t = " << seconds(time_s_) << "): the neck between particles "
+      << b.i << " and " << b.j << " broke with " << b.energy_J / e_crit << " times its critical energy in one step. "
+      << "The time step dt = " << seconds(dt_s_) << " is likely too large (stability limit about "
+      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.limit_source << "); try dt <= "
+      << seconds(estimate_.dt_recommended_s) << ".";
+  throw InstabilityError(msg.str());
+}
+
 void Simulation::check_stability(double max_speed2, double max_spin2) const {
-  const double limit = kMaxStepFraction / dt_s_;  // per second, in units of R
   const double R = particles_.radius_m;
+  const double step = max_step_m_ / dt_s_;  // largest resolvable speed, m/s
   // Written so that NaN fails the test.
-  if (max_speed2 <= limit * limit * R * R && max_spin2 <= limit * limit) return;
+  if (max_speed2 <= step * step && max_spin2 * R * R <= step * step) return;
   std::ostringstream msg;
   msg << "simulation became unstable at step " << steps_ + 1 << " (t = " << seconds(time_s_ + dt_s_) << "): ";
   if (!std::isfinite(max_speed2) || !std::isfinite(max_spin2)) {
     msg << "velocities are no longer finite";
   } else {
-    msg << "a particle moved " << std::sqrt(std::max(max_speed2, max_spin2 * R * R)) * dt_s_ / R
-        << " radii in one time step";
+    msg << "a particle moved " << std::sqrt(std::max(max_speed2, max_spin2 * R * R)) * dt_s_
+        << " m in one time step, more than the " << max_step_m_
+        << " m the interactions can resolve (a tenth of the radius, or the smallest Hamaker h0)";
   }
   msg << ". The time step dt = " << seconds(dt_s_) << " is likely too large (stability limit about "
-      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.omega_source
+      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.limit_source
       << "); try dt <= " << seconds(estimate_.dt_recommended_s) << ".";
   throw InstabilityError(msg.str());
 }

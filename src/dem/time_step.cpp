@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace sootfit::dem {
 
@@ -17,42 +18,79 @@ struct InverseMass {
 constexpr InverseMass kPair{2.0, 2.0 + 5.0, 5.0};
 constexpr InverseMass kWall{1.0, 1.0 + 2.5, 2.5};
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Largest stable step of one spring-dashpot mode.
+double mode_limit(double omega, double rate) {
+  if (omega <= 0.0) return rate > 0.0 ? 2.0 / rate : kInfinity;
+  return (std::sqrt(rate * rate + 4.0 * omega * omega) - rate) / (omega * omega);
+}
+
 struct Tracker {
   TimeStepEstimate& e;
   double inv_m;
-  void spring(double k, double inv_mass, const std::string& what) {
-    const double w = std::sqrt(k * inv_mass * inv_m);
-    if (w > e.omega_max_rad_s) {
-      e.omega_max_rad_s = w;
-      e.omega_source = what;
-    }
-  }
-  void damper(double gamma, double inv_mass, const std::string& what) {
+  double limit = kInfinity;
+
+  void mode(double k, double gamma, double inv_mass, const std::string& what) {
+    if (k <= 0.0 && gamma <= 0.0) return;
+    const double omega = std::sqrt(std::max(k, 0.0) * inv_mass * inv_m);
     const double rate = gamma * inv_mass * inv_m;
+    if (omega > e.omega_max_rad_s) {
+      e.omega_max_rad_s = omega;
+      e.omega_source = what + " spring";
+    }
     if (rate > e.damping_rate_max_1_s) {
       e.damping_rate_max_1_s = rate;
-      e.damping_source = what;
+      e.damping_source = what + " damping";
+    }
+    const double dt = mode_limit(omega, rate);
+    if (dt < limit) {
+      limit = dt;
+      e.limit_source = what + (k > 0.0 && gamma > 0.0 ? " spring and damping" : k > 0.0 ? " spring" : " damping");
     }
   }
   void contact(const ContactParams& p, const InverseMass& im, const std::string& who) {
-    spring(p.k_n, im.normal, who + " normal spring");
-    damper(p.gamma_n, im.normal, who + " normal damping");
-    spring(p.sliding.k, im.sliding, who + " sliding spring");
-    damper(p.sliding.gamma, im.sliding, who + " sliding damping");
-    spring(p.rolling.k, im.rotation, who + " rolling spring");
-    damper(p.rolling.gamma, im.rotation, who + " rolling damping");
-    spring(p.torsion.k, im.rotation, who + " torsion spring");
-    damper(p.torsion.gamma, im.rotation, who + " torsion damping");
+    mode(p.k_n, p.gamma_n, im.normal, who + " normal");
+    mode(p.sliding.k, p.sliding.gamma, im.sliding, who + " sliding");
+    mode(p.rolling.k, p.rolling.gamma, im.rotation, who + " rolling");
+    mode(p.torsion.k, p.torsion.gamma, im.rotation, who + " torsion");
+  }
+  // The slope of the Hamaker force at h0, where it is steepest.
+  void hamaker(const HamakerLaw& law, double radius, double inv_mass, const std::string& who) {
+    if (!law.enabled()) return;
+    const double h = law.h0_m, dh = 1e-4 * law.h0_m;
+    const double slope = (law.unsaturated_attraction(radius, h) - law.unsaturated_attraction(radius, h + dh)) / dh;
+    mode(slope, 0.0, inv_mass, who + " Hamaker");
   }
 };
+
+int max_neck_degree(const std::vector<Neck>& necks) {
+  std::map<int, int> degree;
+  int best = 0;
+  for (const Neck& n : necks) best = std::max({best, ++degree[n.i], ++degree[n.j]});
+  return best;
+}
 
 }  // namespace
 
 TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
   TimeStepEstimate e;
+  const double R = spec.particles.radius_m;
   Tracker t{e, 1.0 / spec.particles.mass_kg()};
   if (spec.contact) t.contact(*spec.contact, kPair, "contact");
-  if (spec.substrate && spec.substrate->contact) t.contact(*spec.substrate->contact, kWall, "substrate contact");
+  if (spec.hamaker) {
+    HamakerLaw pair = *spec.hamaker;
+    pair.geometry = HamakerGeometry::SphereSphere;
+    t.hamaker(pair, R, kPair.normal, "particle");
+  }
+  if (spec.substrate) {
+    if (spec.substrate->contact) t.contact(*spec.substrate->contact, kWall, "substrate contact");
+    if (spec.substrate->hamaker) {
+      HamakerLaw plane = *spec.substrate->hamaker;
+      plane.geometry = HamakerGeometry::SpherePlane;
+      t.hamaker(plane, R, kWall.normal, "substrate");
+    }
+  }
   for (const SurfaceContact& surface : spec.other_surfaces) {
     // A movable body adds its inverse mass to the particle's (in units of 1/m).
     const double extra = surface.body_mass_kg > 0.0 ? spec.particles.mass_kg() / surface.body_mass_kg : 0.0;
@@ -63,18 +101,18 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
     if (spec.necks->params.model == NeckModelKind::BondedContact) {
       t.contact(b, kPair, "neck");
     } else {
-      // Five springs in parallel in stretching (5k); bending about a side
-      // axis stores 3/2 k R^2 theta^2, i.e. torque 3 k R^2 per radian.
-      t.spring(5.0 * b.k_n, kPair.normal, "neck connector springs (stretching)");
-      t.spring(3.0 * b.k_n, kPair.rotation, "neck connector springs (bending)");
-      t.damper(5.0 * b.gamma_n, kPair.normal, "neck connector dashpots");
+      // Five springs and dashpots in parallel in stretching (5k); bending
+      // about a side axis stores 3/2 k R^2 theta^2, i.e. torque 3 k R^2 per radian.
+      t.mode(5.0 * b.k_n, 5.0 * b.gamma_n, kPair.normal, "neck connector (stretching)");
+      t.mode(3.0 * b.k_n, 3.0 * b.gamma_n, kPair.rotation, "neck connector (bending)");
     }
+    e.coordination = max_neck_degree(spec.necks->necks);
   }
-  const double inf = std::numeric_limits<double>::infinity();
-  const double by_omega = e.omega_max_rad_s > 0 ? 1.0 / e.omega_max_rad_s : inf;
-  const double by_rate = e.damping_rate_max_1_s > 0 ? 1.0 / e.damping_rate_max_1_s : inf;
-  e.dt_stability_limit_s = std::min(2.0 * by_omega, 2.0 * by_rate);
-  e.dt_recommended_s = std::min(kAccuracyOmegaDt * by_omega, kAccuracyRateDt * by_rate);
+  const double crowding = e.coordination >= 2 ? 0.85 / std::sqrt(static_cast<double>(e.coordination)) : 1.0;
+  e.dt_stability_limit_s = t.limit * crowding;
+  if (crowding < 1.0) e.limit_source += " (" + std::to_string(e.coordination) + " necks on one particle)";
+  const double by_accuracy = e.omega_max_rad_s > 0 ? kAccuracyOmegaDt / e.omega_max_rad_s : kInfinity;
+  e.dt_recommended_s = std::min(by_accuracy, kRecommendedFractionOfLimit * e.dt_stability_limit_s);
   return e;
 }
 

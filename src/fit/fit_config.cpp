@@ -1,6 +1,10 @@
 #include "sootfit/fit/fit_config.hpp"
 
+#include <algorithm>
 #include <filesystem>
+#include <sstream>
+
+#include "sootfit/fit/features.hpp"
 
 #include "sootfit/io/json_object.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -18,6 +22,12 @@ const std::vector<std::string>& nlopt_method_names() {
 }
 
 namespace {
+
+std::string number_text(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
 
 std::string resolve(const std::string& base_file, const std::string& relative) {
   return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();
@@ -80,8 +90,8 @@ FitParameter read_parameter(const JsonObject& params, const std::string& name, c
   if (!(f.lower < f.upper)) throw p.error("upper", "bounds reversed or empty: lower must be below upper");
   f.initial = p.number_or("initial", current->get<double>(), Range::any());
   if (!(f.lower <= f.initial && f.initial <= f.upper)) {
-    throw p.error("initial", "start value " + std::to_string(f.initial) + " lies outside the bounds [" +
-                                 std::to_string(f.lower) + ", " + std::to_string(f.upper) + "]");
+    throw p.error("initial", "start value " + number_text(f.initial) + " lies outside the bounds [" +
+                                 number_text(f.lower) + ", " + number_text(f.upper) + "]");
   }
   const std::string scale = p.string_or("scale", f.lower > 0 ? "log" : "linear", {"log", "linear"});
   f.scale = scale == "log" ? Scale::Log : Scale::Linear;
@@ -153,7 +163,16 @@ FitConfig read_fit_config(const std::string& path) {
   if (res.kind == ResidualKind::Features) {
     const json& f = r.value("features");
     if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
-    for (const auto& name : f) res.features.push_back(name.is_string() ? name.get<std::string>() : name.dump());
+    const std::vector<std::string>& known = feature_names();
+    for (const auto& name : f) {
+      const std::string n = name.is_string() ? name.get<std::string>() : name.dump();
+      if (std::find(known.begin(), known.end(), n) == known.end()) {
+        std::string list;
+        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+        throw r.error("features", "unknown feature " + n + "; known: " + list);
+      }
+      res.features.push_back(n);
+    }
   }
   if (r.has("feature_sigmas")) {
     const JsonObject fs = r.object("feature_sigmas");

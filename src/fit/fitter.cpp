@@ -114,7 +114,9 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
         fmt(objective.best().chi_square));
     if (interrupted) break;
   }
-  u = objective.best().scaled;
+  // The reported point; the covariance below records more evaluations.
+  const Evaluation best = objective.best();
+  u = best.scaled;
 
   std::optional<CovarianceResult> cov;
   if (config.covariance && !interrupted) {
@@ -123,7 +125,6 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   }
   fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
 
-  const Evaluation& best = objective.best();
   FitStatistics& s = out.statistics;
   s.method = method;
   s.residual = config.residual.kind == ResidualKind::Features ? "features" : "pointwise";

@@ -109,11 +109,6 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   if (residual.kind == ResidualKind::Features) {
     const auto all = curve_features(p.axis, p.force_N, p.rupture_threshold_N);
     for (const std::string& name : residual.features) {
-      if (!all.count(name)) {
-        std::string known;
-        for (const auto& n : feature_names()) known += (known.empty() ? "" : ", ") + n;
-        throw InputError("fit configuration", "residual.features", "unknown feature '" + name + "'; known: " + known);
-      }
       p.features[name] = all.at(name);
       const auto given = residual.feature_sigmas.find(name);
       p.feature_sigma[name] =

@@ -47,11 +47,7 @@ double nlopt_function(unsigned n, const double* x, double* /*grad*/, void* data)
     e = run.objective.evaluate(u);
   }
   ++run.evaluations;
-  double f = 0.0;
-  for (Eigen::Index i = 0; i < e.residuals.size(); ++i) {
-    f += robust_loss(run.residual.loss, run.residual.loss_scale, e.residuals[i] * e.residuals[i]);
-  }
-  return f;
+  return e.cost;
 }
 
 std::string describe(nlopt::result r) {

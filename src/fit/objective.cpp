@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/fit/optimizers.hpp"
 
 namespace sootfit::fit {
 
@@ -76,6 +77,7 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
   for (std::size_t p = 0; p < points.size(); ++p) {
     for (std::size_t k = 0; k < n_curves; ++k) out[p].failed = out[p].failed || failed[p * n_curves + k];
     out[p].chi_square = out[p].residuals.squaredNorm();
+    out[p].cost = cost_of(out[p].residuals);
     record(out[p]);
   }
   return out;
@@ -96,7 +98,16 @@ Evaluation Objective::compute(const Eigen::VectorXd& scaled) const {
     }
   }
   e.chi_square = e.residuals.squaredNorm();
+  e.cost = cost_of(e.residuals);
   return e;
+}
+
+double Objective::cost_of(const Eigen::VectorXd& r) const {
+  const ResidualSpec& spec = model_.config().residual;
+  if (spec.loss == "none") return r.squaredNorm();
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) sum += robust_loss(spec.loss, spec.loss_scale, r[i] * r[i]);
+  return sum;
 }
 
 Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
@@ -120,7 +131,7 @@ Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
 void Objective::record(const Evaluation& e) {
   history_.push_back(e);
   if (e.failed) ++failures_;
-  if (history_.size() == 1 || e.chi_square < history_[best_].chi_square) best_ = history_.size() - 1;
+  if (history_.size() == 1 || e.cost < history_[best_].cost) best_ = history_.size() - 1;
 }
 
 }  // namespace sootfit::fit

@@ -39,6 +39,8 @@ nlohmann::json run_summary(const afm::Scene& scene, const afm::Experiment& exper
   j["dt_s"] = sim.dt_s();
   j["dt_choice"] = {{"automatic", sim.dt_automatic()},
                     {"stability_limit_s", e.dt_stability_limit_s},
+                    {"limit_set_by", e.limit_source},
+                    {"coordination", e.coordination},
                     {"recommended_s", e.dt_recommended_s},
                     {"fastest_spring", e.omega_source},
                     {"omega_max_rad_s", e.omega_max_rad_s},

@@ -27,23 +27,46 @@ dem::SimulationSpec necked_chain(double dt) {
 
 }  // namespace
 
-// Set A neck: the stiffest mode is the sliding spring k_t,b = 1e5 N/m acting
-// on the inverse mass 2/m + 2R^2/I = 7/m: w = sqrt(7 k / m) = 5.99e12 rad/s,
-// so the automatic step 0.3 / w is 5.0e-14 s (the published runs used
-// 5e-14 s); the strongest damping is gamma_n,b = 1.25e-7 kg/s on 2/m, rate
-// 1.28e13 1/s, which caps the automatic step at 0.5 / rate = 3.9e-14 s and the
-// stability limit at min(2 / w, 2 / rate) = 1.56e-13 s.
+// Set A neck, three in a row. The limit of each spring-dashpot mode is
+// dt = (sqrt(r^2 + 4 w^2) - r) / w^2 (velocity Verlet, damping at the half
+// step); the neck normal mode (k = 1e5 N/m, gamma = 1.25e-7 kg/s on the
+// inverse mass 2/m) gives 1.48e-13 s, the smallest of the modes. The middle
+// particle holds two necks, which scales the limit by 0.85 / sqrt(2): 8.9e-14
+// s. The automatic step is the smaller of 0.3 / w_max (w_max = sqrt(7 k_t / m)
+// of the sliding spring: 5.0e-14 s) and half the limit (4.45e-14 s).
 TEST(Stability, AutomaticStepFollowsTheStiffestSpringAndTheDamping) {
   const dem::TimeStepEstimate e = dem::estimate_time_step(necked_chain(0.0));
   const double m = test::set_a_particles().mass_kg();
+  const double w_n = std::sqrt(2 * 1e5 / m), r_n = 1.25e-7 * 2 / m;
+  const double pair_limit = (std::sqrt(r_n * r_n + 4 * w_n * w_n) - r_n) / (w_n * w_n);
+  EXPECT_NEAR(pair_limit, 1.48e-13, 0.01e-13);
   EXPECT_NEAR(e.omega_max_rad_s / std::sqrt(7 * 1e5 / m), 1.0, 1e-12);
   EXPECT_EQ(e.omega_source, "neck sliding spring");
-  EXPECT_NEAR(e.damping_rate_max_1_s / (1.25e-7 * 2 / m), 1.0, 1e-12);
-  EXPECT_NEAR(e.dt_recommended_s, 0.5 / (1.25e-7 * 2 / m), 1e-20);
-  EXPECT_NEAR(e.dt_stability_limit_s, 2 / (1.25e-7 * 2 / m), 1e-20);
+  EXPECT_EQ(e.coordination, 2);
+  EXPECT_NEAR(e.dt_stability_limit_s / (pair_limit * 0.85 / std::sqrt(2.0)), 1.0, 1e-12);
+  EXPECT_NE(e.limit_source.find("neck normal spring and damping"), std::string::npos) << e.limit_source;
+  EXPECT_NEAR(e.dt_recommended_s / (0.5 * e.dt_stability_limit_s), 1.0, 1e-12);
   dem::Simulation sim(necked_chain(0.0));
   EXPECT_TRUE(sim.dt_automatic());
   EXPECT_EQ(sim.dt_s(), e.dt_recommended_s);
+}
+
+// The steep Hamaker force near a small h0 is a spring too: A = 1e-17 J,
+// h0 = 0.1 nm between R = 14 nm spheres has slope about A R / (6 h0^3) =
+// 2.3e4 N/m at h0, stiffer than the 1e4 N/m contact, so it sets the limit.
+TEST(Stability, SteepHamakerForceLimitsTheStep) {
+  dem::SimulationSpec spec;
+  spec.particles = test::set_a_particles();
+  spec.positions_m = {Vec3::Zero(), Vec3(3 * test::kRadius, 0, 0)};
+  dem::ContactParams normal_only;  // the tangential springs (with rotation) would be stiffer still
+  normal_only.k_n = 1e4;
+  spec.contact = normal_only;
+  spec.hamaker = dem::HamakerLaw{1e-17, 1e-10, test::kRadius, dem::HamakerGeometry::SphereSphere};
+  const dem::TimeStepEstimate e = dem::estimate_time_step(spec);
+  EXPECT_NE(e.limit_source.find("Hamaker"), std::string::npos) << e.limit_source;
+  const double m = test::set_a_particles().mass_kg();
+  const double slope = 1e-17 * test::kRadius / (6 * 1e-30);
+  EXPECT_NEAR(e.dt_stability_limit_s / (2.0 / std::sqrt(2 * slope / m)), 1.0, 0.05);
 }
 
 // A given step 10x above the stability limit is refused up front with a

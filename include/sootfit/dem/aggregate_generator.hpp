@@ -19,7 +19,10 @@
 // the set of placements where the newcomer touches one chosen particle of the
 // cluster exactly (gap 0 to rounding), and kept if no pair overlaps (no pair
 // closer than 2R (1 - 1e-9)); otherwise new random candidates are drawn, a
-// bounded number of times.
+// bounded number of times. (For the first few PC steps the target can be out
+// of geometric reach, e.g. three spheres have 1.155 R <= Rg <= 1.633 R: there
+// the touching placement closest to Gamma is taken, and the following steps,
+// which use the measured Rg, return to the relation.)
 //
 // Radius of gyration here, everywhere: of the particle centres, every particle
 // the same mass, Rg^2 = (1/N) sum |x_i - x_cm|^2 (no 3/5 R^2 term for the

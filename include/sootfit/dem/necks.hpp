@@ -26,6 +26,7 @@ struct NeckBreak {
   int i;
   int j;
   double energy_J;
+  double e_crit_J;  // the neck's critical energy
 };
 
 enum class NeckModelKind { BondedContact, ConnectorSprings };

@@ -51,6 +51,7 @@ class Simulation {
  private:
   void compute_forces(double hist_dt);
   void check_stability(double max_speed2, double max_spin2) const;
+  void check_rupture_resolved(const NeckBreak& b) const;
 
   ParticleProperties particles_;
   double mass_;
@@ -62,6 +63,7 @@ class Simulation {
   bool track_orientation_ = false;
   TimeStepEstimate estimate_;
   double dt_s_ = 0.0;
+  double max_step_m_ = 0.0;  // largest resolvable displacement per step
   bool dt_automatic_ = false;
   double time_s_ = 0.0;
   std::uint64_t steps_ = 0;

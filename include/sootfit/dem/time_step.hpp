@@ -1,10 +1,17 @@
 #pragma once
-// Time-step limits from the stiffest spring and the strongest damping
-// (physics.md section 1). For a spring of stiffness k acting on an effective
-// inverse mass 1/m_eff, w = sqrt(k/m_eff); velocity Verlet is stable for
-// w dt < 2 and accurate (about 1 % phase error) for w dt < 0.3. A dashpot
-// gamma decays velocities at the rate gamma/m_eff, explicit integration of
-// which is stable for rate dt < 2.
+// Time-step limits from the springs, dampers and masses (physics.md section 1).
+//
+// Each mode (a spring k with a dashpot gamma acting on an effective inverse
+// mass 1/m_eff) has w = sqrt(k / m_eff) and a damping rate r = gamma / m_eff.
+// Velocity Verlet with the velocity-dependent force taken at the half step is
+// stable for (w dt)^2 + 2 r dt < 4, i.e. dt < (sqrt(r^2 + 4 w^2) - r) / w^2
+// (2/w without damping, 2/r without a spring). That is exact for one pair;
+// a particle held by z necks (z >= 2) is limited earlier: measured on chains,
+// trees and stars of set-A and set-B necks, the largest stable step was 0.64,
+// 0.61, 0.56 and 0.51 of the pair limit for z = 2, 3, 4, 6, so the limit is
+// scaled by 0.85 / sqrt(z). The steepest Hamaker force (its slope at h0)
+// counts as a spring. The automatic step is the smaller of 0.3 / w_max
+// (about 1 % phase error) and half the stability limit.
 #include <string>
 
 #include "sootfit/dem/simulation_spec.hpp"
@@ -16,13 +23,14 @@ struct TimeStepEstimate {
   std::string omega_source;          // which spring
   double damping_rate_max_1_s = 0.0; // strongest damping
   std::string damping_source;
-  double dt_stability_limit_s = 0.0; // min(2/omega, 2/rate)
-  double dt_recommended_s = 0.0;     // min(0.3/omega, 0.5/rate)
+  int coordination = 0;              // most necks on one particle
+  double dt_stability_limit_s = 0.0;
+  std::string limit_source;          // the mode that sets the limit
+  double dt_recommended_s = 0.0;
 };
 
-// Safety factors of the automatic rule, relative to omega and the damping rate.
 inline constexpr double kAccuracyOmegaDt = 0.3;
-inline constexpr double kAccuracyRateDt = 0.5;
+inline constexpr double kRecommendedFractionOfLimit = 0.5;
 
 TimeStepEstimate estimate_time_step(const SimulationSpec& spec);
 

@@ -19,13 +19,17 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
 struct Evaluation {
   Eigen::VectorXd scaled;
   Eigen::VectorXd residuals;  // all curves, stacked
-  double chi_square;          // sum of squares (inf when the forward run failed)
+  double chi_square;          // sum of squares
+  double cost;                // what the optimisers minimise: sum of the robust loss of the squares
   bool failed = false;        // the forward run became unstable
 };
 
 class Objective {
  public:
   Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop);
+
+  // The objective value of residuals: sum of rho(r_i^2) with the configured robust loss.
+  double cost_of(const Eigen::VectorXd& residuals) const;
 
   const ForwardModel& model() const { return model_; }
   std::size_t residual_count() const { return n_residuals_; }
@@ -48,7 +52,7 @@ class Objective {
   long evaluations() const { return static_cast<long>(history_.size()); }
   long failures() const { return failures_; }
   const std::vector<Evaluation>& history() const { return history_; }
-  // The best point so far (lowest chi-square, first in record order on ties).
+  // The best point so far (lowest cost, first in record order on ties).
   const Evaluation& best() const { return history_[best_]; }
 
  private:

@@ -1,0 +1,64 @@
+#pragma once
+// The fit report: what a fit found (a FitResult), written for people and for
+// programs into one directory:
+//
+//   report.md         lmfit-style fit_report in Markdown, with the two plots embedded
+//   report.json       the same numbers under stable keys (non-finite numbers as null)
+//   report.h5         curves, history, parameters and statistics (HDF5)
+//   fit.png           measured and fitted force of every curve, with residual panels
+//   convergence.png   chi-square of every forward evaluation (log scale)
+//
+// Every file is written to "<name>.tmp" beside its target and renamed onto it,
+// so an interrupted run never leaves a half-written file. Plots are made with
+// gnuplot (found on PATH); when it is missing or fails, the other files are
+// still written and the Markdown says why the plot is missing.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "sootfit/fit/fit_result.hpp"
+
+namespace sootfit::fit {
+
+// Where write_fit_report put each file. A plot that could not be made has an
+// empty path (and a warning in the Markdown).
+struct ReportPaths {
+  std::string markdown, json, hdf5, fit_plot, convergence_plot;
+};
+
+// Writes the five files into dir, which must exist (std::runtime_error naming
+// it otherwise). Throws std::invalid_argument, before writing anything, when
+// the result is inconsistent (see check_report_input), and std::runtime_error
+// naming the file when writing report.md, report.json or report.h5 fails.
+ReportPaths write_fit_report(const std::string& dir, const FitResult& result);
+
+// report.json's content. Keys:
+//   parameters.<dotted name>.{value, stderr, ci95: [lower, upper], initial, lower, upper,
+//                             at_bound, unit, scale, identifiable}
+//   statistics.{method, residual, n_evaluations, n_data, n_variables, chi_square,
+//               reduced_chi_square, aic, bic, wall_seconds, termination, complete}
+//   warnings: [string]
+//   correlations.<name>.<other name>: r, both ways, for |r| > 0.1 only
+//   features: [{curve, name, measured, fitted, sigma}]
+//   curves: [{name, sigma_N, sigma_estimated, n_points}]
+// NaN and infinite numbers (unknown, or an unbounded side) are stored as null.
+nlohmann::json report_json(const FitResult& result);
+
+// report.md's content. fit_png and convergence_png are the links to embed
+// (relative to the Markdown file); an empty one says the plot is missing.
+std::string report_markdown(const FitResult& result, const std::string& fit_png,
+                            const std::string& convergence_png);
+
+// The single writers, each atomic (temporary file + rename) and each throwing
+// std::runtime_error naming its file on failure. write_fit_report calls them.
+void write_report_hdf5(const std::string& path, const FitResult& result);
+void write_fit_plot(const std::string& png_path, const FitResult& result);
+void write_convergence_plot(const std::string& png_path, const FitResult& result);
+
+// Throws std::invalid_argument saying what is wrong when the result cannot be
+// reported as it stands: parameter names empty or repeated; a correlation
+// matrix that is neither empty nor parameters x parameters; a curve whose
+// axis, measured_N, fitted_N and residual differ in length; history rows that
+// do not match history_chi_square in number or the parameters in length.
+void check_report_input(const FitResult& result);
+
+}  // namespace sootfit::fit

@@ -1,0 +1,642 @@
+// The fitter end to end (suite `Fitter`): recovery of known parameters from a
+// synthetic curve through every optimiser family, determinism across thread
+// counts, identifiability, configuration errors, interruption of `sootfit fit`,
+// the curve features and the noise estimate.
+//
+// The synthetic curve is the one-particle pull-off scene
+// (data/scenes/single_particle_pull.json) shortened with scene overrides
+// (dwell 1 ns instead of 10 ns, final height 43 nm instead of 60 nm: beyond
+// 42 nm the particle is out of the substrate's cut-off and the curve carries
+// no information), run once in process at the truth A_substrate = 1e-19 J,
+// A_tip = 1e-18 J, plus seeded Gaussian noise of 1e-11 N: 1642 points, about
+// 20 ms per forward run. The fit configurations apply the same overrides, so
+// the model at the truth is exactly the noiseless curve.
+#include <fcntl.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "sootfit/afm/experiment.hpp"
+#include "sootfit/core/errors.hpp"
+#include "sootfit/dem/random.hpp"
+#include "sootfit/fit/features.hpp"
+#include "sootfit/fit/fit_config.hpp"
+#include "sootfit/fit/fitter.hpp"
+#include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/objective.hpp"
+#include "sootfit/fit/optimizers.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace sootfit;
+
+const std::string kExe = SOOTFIT_EXE;
+const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
+
+constexpr double kTruthSubstrate = 1e-19;  // J
+constexpr double kTruthTip = 1e-18;        // J
+constexpr double kNoise = 1e-11;           // N
+constexpr std::uint64_t kNoiseSeed = 3;
+const std::map<std::string, double> kShorten = {{"protocol.final_height_m", 4.3e-8}, {"protocol.dwell_s", 1e-9}};
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// The data lines of a CSV (comment lines starting with '#' dropped).
+std::vector<std::string> data_lines(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] != '#') lines.push_back(line);
+  }
+  return lines;
+}
+
+const fit::ParameterResult& parameter(const fit::FitResult& r, const std::string& name) {
+  for (const fit::ParameterResult& p : r.parameters) {
+    if (p.name == name) return p;
+  }
+  throw std::runtime_error("no parameter " + name + " in the fit result");
+}
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+class Fitter : public ::testing::Test {
+ protected:
+  // The synthetic curve, made once for the suite.
+  static void SetUpTestSuite() {
+    dir_ = fs::path(::testing::TempDir()) / ("sootfit_fitter_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    curve_ = dir_ / "curve.csv";
+
+    std::vector<io::SceneOverride> overrides;
+    for (const auto& [key, value] : kShorten) overrides.push_back({key, json(value)});
+    overrides.push_back({"hamaker.substrate.A_J", json(kTruthSubstrate)});
+    overrides.push_back({"hamaker.tip.A_J", json(kTruthTip)});
+    const afm::Scene scene = io::read_scene(kScene, overrides);
+    afm::Experiment experiment(scene);
+    const afm::ExperimentResult run = experiment.run();
+    // The same rows as `sootfit synth` writes (see SynthWritesTheSameCurve).
+    Random rng(kNoiseSeed);
+    std::ofstream out(curve_);
+    out << "# single_particle_pull, shortened, at the truth, noise 1e-11 N seed 3\n";
+    out << "time_s,displacement_m,force_N\n" << std::setprecision(17);
+    const double z0 = run.curve.front().base_z_m;
+    for (const afm::CurveSample& s : run.curve) {
+      out << s.time_s << ',' << s.base_z_m - z0 << ',' << s.force_apparent_N + kNoise * rng.normal() << '\n';
+    }
+  }
+  static void TearDownTestSuite() {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+
+  // A fit configuration on the synthetic curve: the two Hamaker constants
+  // started at x2 and x0.5 of the truth. The bounds are deliberately not
+  // centred on the truth in log space (a global method's first sample is the
+  // centre of the box).
+  static json base_config(const json& pipeline) {
+    json overrides = json::object();
+    for (const auto& [key, value] : kShorten) overrides[key] = value;
+    return {
+        {"description", "Fitter test"},
+        {"scene", kScene},
+        {"scene_overrides", overrides},
+        {"curves", json::array({{{"file", "../curve.csv"}, {"axis", "time"}, {"noise_N", kNoise}}})},
+        {"residual", {{"kind", "pointwise"}}},
+        {"parameters",
+         {{"hamaker.substrate.A_J", {{"initial", 2e-19}, {"lower", 1e-20}, {"upper", 2e-18}}},
+          {"hamaker.tip.A_J", {{"initial", 5e-19}, {"lower", 2e-19}, {"upper", 2e-17}}}}},
+        {"optimizer", {{"threads", 2}, {"pipeline", pipeline}}},
+    };
+  }
+
+  // Writes dir_/<name>/fit.json and returns its path.
+  static std::string write_config(const std::string& name, const json& config) {
+    const fs::path folder = dir_ / name;
+    fs::create_directories(folder);
+    const fs::path path = folder / "fit.json";
+    std::ofstream(path) << config.dump(2) << "\n";
+    return path.string();
+  }
+
+  static fit::FitResult fit(const std::string& name, const json& config, int threads = 0) {
+    const fit::FitConfig c = fit::read_fit_config(write_config(name, config));
+    fit::FitOptions options;
+    options.threads = threads;
+    return fit::run_fit(c, options);
+  }
+
+  // The InputError message of reading a configuration; fails the test when it
+  // reads without error.
+  static std::string config_error(const std::string& name, const json& config) {
+    const std::string path = write_config(name, config);
+    try {
+      fit::read_fit_config(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "read_fit_config accepted " << path << ":\n" << config.dump(2);
+    return "";
+  }
+
+  // A ceres-ending pipeline reports the covariance: the truth must lie within
+  // 3 standard errors of each estimate.
+  static void expect_within_3_stderr(const fit::FitResult& r) {
+    for (const auto& [name, truth] : {std::pair{"hamaker.substrate.A_J", kTruthSubstrate}, std::pair{"hamaker.tip.A_J", kTruthTip}}) {
+      const fit::ParameterResult& p = parameter(r, name);
+      ASSERT_TRUE(p.identifiable) << name;
+      ASSERT_TRUE(std::isfinite(p.stderr_) && p.stderr_ > 0) << name << " has no standard error";
+      EXPECT_LT(std::abs(p.value - truth), 3.0 * p.stderr_)
+          << name << " = " << p.value << " +- " << p.stderr_ << ", truth " << truth;
+      // And the error bar is meaningful (a few % at most for this curve), not a huge one that always passes.
+      EXPECT_LT(p.stderr_, 0.05 * truth) << name;
+    }
+    EXPECT_TRUE(r.statistics.complete) << r.statistics.termination;
+    EXPECT_NEAR(r.statistics.reduced_chi_square, 1.0, 0.15);
+  }
+
+  // An NLopt-only pipeline: within 2 % of the truth (tolerance on value/truth,
+  // each parameter). With this noise realisation (seed 3) the least-squares
+  // optimum found by Ceres lies 0.4 % (A_substrate) and 0.2 % (A_tip) from
+  // the truth, and the derivative-free methods stop within about 1 % of it
+  // (their stopping rule is a relative change of chi-square of 1e-5). The
+  // standard errors are 0.4 % and 2 %: for A_tip the band is about one
+  // standard error, so it checks that the optimiser got to the optimum; it
+  // does rely on this fixed noise realisation.
+  static void expect_within_2_percent(const fit::FitResult& r) {
+    for (const auto& [name, truth] : {std::pair{"hamaker.substrate.A_J", kTruthSubstrate}, std::pair{"hamaker.tip.A_J", kTruthTip}}) {
+      const fit::ParameterResult& p = parameter(r, name);
+      EXPECT_NEAR(p.value / truth, 1.0, 0.02) << name << " = " << p.value << ", truth " << truth;
+    }
+    EXPECT_TRUE(r.statistics.complete) << r.statistics.termination;
+    EXPECT_NEAR(r.statistics.reduced_chi_square, 1.0, 0.15);
+  }
+
+  static fs::path dir_;
+  static fs::path curve_;
+};
+
+fs::path Fitter::dir_;
+fs::path Fitter::curve_;
+
+// `sootfit synth` with the truth and the same seed writes exactly the rows the
+// suite's in-process generator wrote: the documented way to make a test curve
+// gives the same data.
+TEST_F(Fitter, SynthWritesTheSameCurve) {
+  const fs::path out = dir_ / "synth.csv";
+  std::string command = quoted(kExe) + " synth " + quoted(kScene);
+  for (const auto& [key, value] : kShorten) {
+    std::ostringstream v;
+    v << std::setprecision(17) << value;
+    command += " --set " + key + "=" + v.str();
+  }
+  command += " --set hamaker.substrate.A_J=1e-19 --set hamaker.tip.A_J=1e-18 --noise 1e-11 --seed 3 -o " +
+             quoted(out.string()) + " >/dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const std::vector<std::string> synth = data_lines(out), ours = data_lines(curve_);
+  ASSERT_EQ(synth.size(), ours.size());
+  EXPECT_EQ(synth.front(), "time_s,displacement_m,force_N");
+  EXPECT_EQ(synth, ours);
+}
+
+// Recovery of the two Hamaker constants (started at x2 and x0.5) through each
+// optimiser family, with small budgets.
+TEST_F(Fitter, RecoversTwoParametersWithCeres) {
+  const fit::FitResult r = fit("ceres", base_config(json::array({{{"method", "ceres"}, {"relative_step", 0.001}}})));
+  EXPECT_EQ(r.statistics.method, "ceres");
+  expect_within_3_stderr(r);
+}
+
+TEST_F(Fitter, RecoversTwoParametersWithBobyqa) {
+  const fit::FitResult r =
+      fit("bobyqa", base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 150}, {"tolerance", 1e-5}}})));
+  EXPECT_EQ(r.statistics.method, "LN_BOBYQA");
+  expect_within_2_percent(r);
+}
+
+TEST_F(Fitter, RecoversTwoParametersWithSubplex) {
+  const fit::FitResult r =
+      fit("sbplx", base_config(json::array({{{"method", "LN_SBPLX"}, {"max_evaluations", 200}, {"tolerance", 1e-5}}})));
+  EXPECT_EQ(r.statistics.method, "LN_SBPLX");
+  expect_within_2_percent(r);
+}
+
+TEST_F(Fitter, RecoversTwoParametersWithDirectThenCeres) {
+  const fit::FitResult r = fit("direct_ceres", base_config(json::array({{{"method", "GN_DIRECT_L"}, {"max_evaluations", 30}},
+                                                                       {{"method", "ceres"}}})));
+  EXPECT_EQ(r.statistics.method, "GN_DIRECT_L -> ceres");
+  expect_within_3_stderr(r);
+}
+
+// GN_CRS2_LM needs its initial population (30 points in 2-D) and some steps
+// beyond it: with a budget of 40 its best point lies in the basin of a local
+// minimum (A_tip ~ 2.3e-19 J, too weak a tip to lift the particle off the
+// substrate; chi-square ~5500 against ~1640) where BOBYQA then stays. With
+// 100 evaluations it ends in the right basin, and BOBYQA refines.
+TEST_F(Fitter, RecoversTwoParametersWithCrsThenBobyqa) {
+  const fit::FitResult r =
+      fit("crs_bobyqa", base_config(json::array({{{"method", "GN_CRS2_LM"}, {"max_evaluations", 100}, {"seed", 1}},
+                                                 {{"method", "LN_BOBYQA"}, {"max_evaluations", 150}, {"tolerance", 1e-5}}})));
+  EXPECT_EQ(r.statistics.method, "GN_CRS2_LM -> LN_BOBYQA");
+  expect_within_2_percent(r);
+}
+
+// The same fit with 1 and 2 threads: every parallel batch (the multistart
+// BOBYQA runs, the Ceres Jacobians, the covariance) stores its results by
+// index and records them in a fixed order, so the parameter values must be
+// bitwise identical and the number of forward runs the same. The seeded
+// global stage is included too. (The stop is early: the result is
+// incomplete, which does not matter here.)
+TEST_F(Fitter, ResultDoesNotDependOnThreadCount) {
+  const json config = base_config(json::array({{{"method", "GN_CRS2_LM"}, {"max_evaluations", 10}, {"seed", 5}},
+                                               {{"method", "LN_BOBYQA"}, {"starts", 2}, {"max_evaluations", 15}, {"seed", 2}},
+                                               {{"method", "ceres"}, {"max_iterations", 2}, {"relative_step", 0.001}}}));
+  const fit::FitResult one = fit("threads", config, 1);
+  const fit::FitResult two = fit("threads", config, 2);
+  ASSERT_EQ(one.parameters.size(), two.parameters.size());
+  for (std::size_t k = 0; k < one.parameters.size(); ++k) {
+    EXPECT_EQ(one.parameters[k].value, two.parameters[k].value) << one.parameters[k].name;  // bitwise
+    const double a = one.parameters[k].stderr_, b = two.parameters[k].stderr_;
+    EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << one.parameters[k].name << ": " << a << " vs " << b;
+  }
+  EXPECT_EQ(one.statistics.n_evaluations, two.statistics.n_evaluations);
+  EXPECT_EQ(one.statistics.chi_square, two.statistics.chi_square);
+  EXPECT_EQ(one.history_chi_square, two.history_chi_square);
+  EXPECT_GT(one.statistics.n_evaluations, 10 + 2 * 10);  // the multistart really ran two starts
+}
+
+// tip.contact.rolling.mu cannot change this curve: the tip sits exactly above
+// the particle and only pulls vertically, so no rolling torque ever arises
+// and the Coulomb limit is never reached (checked: `sootfit synth` with
+// tip.contact.rolling.mu = 0.9 instead of 0.1 writes the same numbers). Its
+// Jacobian column is zero, so the covariance must name it as not identifiable
+// (no standard error) while the substrate Hamaker constant, fitted with it,
+// is still recovered with its error bar.
+TEST_F(Fitter, MarksAParameterTheCurveIsBlindToAsNotIdentifiable) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"] = {{"hamaker.substrate.A_J", {{"initial", 2e-19}, {"lower", 1e-20}, {"upper", 2e-18}}},
+                          {"tip.contact.rolling.mu", {{"initial", 0.3}, {"lower", 0.01}, {"upper", 1.0}}}};
+  const fit::FitResult r = fit("blind", config);
+
+  const fit::ParameterResult& mu = parameter(r, "tip.contact.rolling.mu");
+  EXPECT_FALSE(mu.identifiable);
+  EXPECT_TRUE(std::isnan(mu.stderr_));
+  bool warned = false;
+  for (const std::string& w : r.warnings) {
+    if (contains(w, "not identifiable from these data") && contains(w, "tip.contact.rolling.mu")) {
+      warned = true;
+      EXPECT_FALSE(contains(w, "hamaker.substrate.A_J")) << w;
+    }
+  }
+  EXPECT_TRUE(warned) << "no warning naming tip.contact.rolling.mu as not identifiable";
+
+  const fit::ParameterResult& a = parameter(r, "hamaker.substrate.A_J");
+  EXPECT_TRUE(a.identifiable);
+  ASSERT_TRUE(std::isfinite(a.stderr_) && a.stderr_ > 0);
+  EXPECT_LT(std::abs(a.value - kTruthSubstrate), 3.0 * a.stderr_) << a.value << " +- " << a.stderr_;
+}
+
+// statistics.chi_square is documented (fit_result.hpp, report.md) as the
+// chi-square of the fit, whose parameters are reported; with the pointwise
+// residual it must equal the sum of the squared residuals of the reported
+// curves, which are simulated at the reported parameters.
+//
+// KNOWN FAILURE (bug in src/fit/fitter.cpp, not fixed here): the parameters
+// are taken as objective.best() at line 117, *before* covariance_at (line 121)
+// evaluates and records 1 + 2n more points around them (u and u +- step in
+// each direction); the statistics then read objective.best() again (lines
+// 126 and 133). Whenever one of the covariance's perturbed points is lower
+// than u -- certain for a fit stopped away from the optimum (out of budget),
+// possible for any fit the forward model's roughness leaves slightly off it --
+// chi_square, reduced chi-square, AIC and BIC describe a point that is not
+// the reported one. Here BOBYQA is stopped after 3 evaluations, far from the
+// optimum: the covariance's downhill point at u + 0.01 is lower than u.
+TEST_F(Fitter, ReportedChiSquareBelongsToTheReportedParameters) {
+  const fit::FitResult r = fit("chi_square", base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}})));
+  ASSERT_EQ(r.curves.size(), 1u);
+  double sum = 0.0;
+  for (double v : r.curves.front().residual) sum += v * v;
+  EXPECT_NEAR(r.statistics.chi_square, sum, 1e-9 * sum)
+      << "statistics.chi_square is not the chi-square of the reported parameters";
+}
+
+// With a robust loss every stage minimises sum rho(r_i^2) (Ceres through its
+// LossFunction, NLopt through robust_loss), so the point a stage returns
+// must be, among the evaluations it made, the one with the lowest robust
+// cost. The curve: the synthetic one with every 40th point raised by 60 sigma
+// (41 one-sided outliers); Cauchy loss of scale 3 sigma; start x2 / x0.5.
+//
+// KNOWN FAILURE (bug, not fixed here): both stages return objective.best()
+// (src/fit/ceres_stage.cpp line 144, src/fit/nlopt_stage.cpp line 146, and
+// the fitter takes it again at src/fit/fitter.cpp line 117), and
+// Objective::record (src/fit/objective.cpp, record()) ranks evaluations by the
+// plain chi-square sum r_i^2 only. With outliers the lowest plain chi-square
+// among the evaluated points is an outlier-dragged point, not the robust
+// optimum the stage converged to, so the configured "loss" has little or no
+// effect on the reported parameters. (End to end, `run_fit` on this curve
+// with the Cauchy loss reports a point whose Cauchy cost is 5577 against
+// 3609 at the truth, while its plain chi-square is lower than the truth's:
+// 146293 vs 147691.)
+TEST_F(Fitter, RobustLossStageReturnsItsRobustOptimum) {
+  {
+    std::ifstream in(curve_);
+    std::ofstream out(dir_ / "outliers.csv");
+    out << std::setprecision(17);
+    int k = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#' || line[0] == 't') {
+        out << line << '\n';
+        continue;
+      }
+      const std::size_t comma = line.rfind(',');
+      double f = std::stod(line.substr(comma + 1));
+      if (k++ % 40 == 6) f += 60.0 * kNoise;
+      out << line.substr(0, comma + 1) << f << '\n';
+    }
+  }
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0]["file"] = "../outliers.csv";
+  config["residual"] = {{"kind", "pointwise"}, {"loss", "cauchy"}, {"loss_scale", 3.0}};
+  const fit::FitConfig c = fit::read_fit_config(write_config("robust", config));
+  const fit::ForwardModel model(c);
+  auto robust = [](const Eigen::VectorXd& r) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < r.size(); ++i) sum += fit::robust_loss("cauchy", 3.0, r[i] * r[i]);
+    return sum;
+  };
+
+  fit::StageSpec ceres;
+  ceres.method = "ceres";
+  fit::StageSpec bobyqa;
+  bobyqa.method = "LN_BOBYQA";
+  bobyqa.max_evaluations = 80;
+  bobyqa.tolerance = 1e-5;
+  for (const fit::StageSpec& stage : {ceres, bobyqa}) {
+    fit::Objective objective(model, 2, nullptr);
+    const Eigen::VectorXd start = c.parameters.initial_scaled();
+    objective.evaluate(start);
+    const fit::StageResult result = stage.method == "ceres" ? fit::run_ceres_stage(objective, stage, c.residual, start)
+                                                            : fit::run_nlopt_stage(objective, stage, c.residual, start);
+    double lowest = std::numeric_limits<double>::infinity(), returned = lowest;
+    Eigen::VectorXd lowest_at;
+    for (const fit::Evaluation& e : objective.history()) {
+      const double cost = robust(e.residuals);
+      if (cost < lowest) {
+        lowest = cost;
+        lowest_at = e.scaled;
+      }
+      if (e.scaled == result.best_scaled) returned = std::min(returned, cost);
+    }
+    const Eigen::VectorXd a = c.parameters.physical(result.best_scaled), b = c.parameters.physical(lowest_at);
+    EXPECT_EQ(returned, lowest) << stage.method << " returned (A_substrate, A_tip) = (" << a[0] << ", " << a[1]
+                                << ") J with Cauchy cost " << returned << ", but its evaluation at (" << b[0] << ", "
+                                << b[1] << ") J has the lower cost " << lowest;
+  }
+}
+
+// ---- configuration errors: each a sootfit::InputError naming the file and the key.
+
+TEST_F(Fitter, RejectsAnUnknownParameterName) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["hamaker.substrat.A_J"] = {{"lower", 1e-20}, {"upper", 1e-18}};
+  const std::string path = (dir_ / "unknown_parameter" / "fit.json").string();
+  const std::string message = config_error("unknown_parameter", config);
+  EXPECT_TRUE(contains(message, path)) << message;
+  EXPECT_TRUE(contains(message, "parameters.hamaker.substrat.A_J")) << message;
+  EXPECT_TRUE(contains(message, "unknown parameter")) << message;
+}
+
+TEST_F(Fitter, RejectsReversedBounds) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["hamaker.tip.A_J"] = {{"initial", 5e-19}, {"lower", 2e-17}, {"upper", 2e-19}};
+  const std::string message = config_error("reversed_bounds", config);
+  EXPECT_TRUE(contains(message, (dir_ / "reversed_bounds" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "parameters.hamaker.tip.A_J.upper")) << message;
+  EXPECT_TRUE(contains(message, "bounds reversed")) << message;
+}
+
+// The message must also say which value is outside which bounds, legibly.
+//
+// KNOWN FAILURE (bug in src/fit/fit_config.cpp, lines 83-84, not fixed here):
+// the numbers are formatted with std::to_string, i.e. "%f", so every SI-scale
+// value prints as 0.000000: the message reads "start value 0.000000 lies
+// outside the bounds [0.000000, 0.000000]" for initial 5e-17 in
+// [2e-19, 2e-17]. The last expectation below fails on that.
+TEST_F(Fitter, RejectsAStartOutsideTheBounds) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["hamaker.tip.A_J"]["initial"] = 5e-17;
+  const std::string message = config_error("start_outside", config);
+  EXPECT_TRUE(contains(message, (dir_ / "start_outside" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "parameters.hamaker.tip.A_J.initial")) << message;
+  EXPECT_TRUE(contains(message, "outside the bounds")) << message;
+  EXPECT_TRUE(contains(message, "5e-17") && contains(message, "2e-19") && contains(message, "2e-17"))
+      << "the message does not show the start value and the bounds: " << message;
+}
+
+TEST_F(Fitter, RejectsAMissingCurveFile) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0]["file"] = "no_such_curve.csv";
+  const std::string message = config_error("missing_curve", config);
+  EXPECT_TRUE(contains(message, (dir_ / "missing_curve" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "curves.0.file")) << message;
+  EXPECT_TRUE(contains(message, "no_such_curve.csv")) << message;
+}
+
+TEST_F(Fitter, RejectsLogScaleWithoutAPositiveLowerBound) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["hamaker.tip.A_J"] = {{"initial", 5e-19}, {"lower", 0.0}, {"upper", 2e-17}, {"scale", "log"}};
+  const std::string message = config_error("log_scale", config);
+  EXPECT_TRUE(contains(message, (dir_ / "log_scale" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "parameters.hamaker.tip.A_J.scale")) << message;
+  EXPECT_TRUE(contains(message, "positive lower bound")) << message;
+}
+
+TEST_F(Fitter, RejectsAnUnknownOptimizerMethod) {
+  const std::string message = config_error("unknown_method", base_config(json::array({{{"method", "LN_BOBYQ"}}})));
+  EXPECT_TRUE(contains(message, (dir_ / "unknown_method" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "optimizer.pipeline.0.method")) << message;
+  EXPECT_TRUE(contains(message, "LN_BOBYQ")) << message;
+}
+
+TEST_F(Fitter, RejectsAnEmptyPipeline) {
+  const std::string message = config_error("empty_pipeline", base_config(json::array()));
+  EXPECT_TRUE(contains(message, (dir_ / "empty_pipeline" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "optimizer.pipeline")) << message;
+}
+
+// An unknown feature name must be refused like every other configuration
+// error: by read_fit_config (fit_config.hpp: "Reads and checks a fit
+// configuration; bad input throws InputError naming the file, the key and
+// what was expected"), with the file and residual.features in the message.
+//
+// KNOWN FAILURE (bug in src/fit/fit_config.cpp / src/fit/forward_model.cpp,
+// not fixed here): read_fit_config (fit_config.cpp line 156) copies the
+// feature names without checking them; the check is only made when the
+// ForwardModel is built (forward_model.cpp, prepare(), lines 111-115), after
+// the measured curve has been read, and its InputError names the literal file
+// "fit configuration" instead of the configuration's path.
+// The test below therefore also tries the ForwardModel, so that it reports
+// both defects.
+TEST_F(Fitter, RejectsAnUnknownFeatureName) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["residual"] = {{"kind", "features"}, {"features", {"max_pull_force_N", "pull_off_force_N"}}};
+  const std::string path = write_config("unknown_feature", config);
+  std::string message;
+  bool thrown_by_reader = false;
+  try {
+    const fit::FitConfig c = fit::read_fit_config(path);
+    try {
+      const fit::ForwardModel model(c);
+    } catch (const InputError& e) {
+      message = e.what();
+    }
+  } catch (const InputError& e) {
+    thrown_by_reader = true;
+    message = e.what();
+  }
+  EXPECT_TRUE(thrown_by_reader) << "read_fit_config accepted the unknown feature 'pull_off_force_N'";
+  ASSERT_FALSE(message.empty()) << "the unknown feature was never refused";
+  EXPECT_TRUE(contains(message, path)) << message;
+  EXPECT_TRUE(contains(message, "residual.features")) << message;
+  EXPECT_TRUE(contains(message, "pull_off_force_N")) << message;
+}
+
+// `sootfit fit` maps a configuration error to exit code 2 with the message on stderr.
+TEST_F(Fitter, CliExitsWithCode2OnAnUnknownParameter) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["contact.sliding.muu"] = {{"lower", 0.0}, {"upper", 1.0}};
+  const std::string path = write_config("cli_unknown_parameter", config);
+  const fs::path err = dir_ / "cli_unknown_parameter" / "stderr.txt";
+  const std::string command = quoted(kExe) + " fit " + quoted(path) + " -q >/dev/null 2>" + quoted(err.string());
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_TRUE(contains(slurp(err), "parameters.contact.sliding.muu")) << slurp(err);
+  EXPECT_FALSE(fs::exists(dir_ / "cli_unknown_parameter" / "report.json"));
+}
+
+// SIGINT during a long fit (a GN_DIRECT_L stage with a budget of hours): the
+// CLI stops at the next forward run, writes the report of the best point so
+// far marked incomplete, and exits with 130.
+TEST_F(Fitter, CliInterruptWritesAnIncompleteReportAndExits130) {
+  const std::string path = write_config(
+      "interrupt", base_config(json::array({{{"method", "GN_DIRECT_L"}, {"max_evaluations", 100000}, {"tolerance", 1e-15}}})));
+  const fs::path folder = dir_ / "interrupt";
+  const std::string out = (folder / "stdout.txt").string(), err = (folder / "stderr.txt").string();
+
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    ::execl(kExe.c_str(), kExe.c_str(), "fit", path.c_str(), "-q", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "the fit ended before the interrupt: " << slurp(err);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (done == 0) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    FAIL() << "sootfit fit did not stop within 60 s of SIGINT";
+  }
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
+
+  ASSERT_TRUE(fs::exists(folder / "report.json"));
+  const json report = json::parse(slurp(folder / "report.json"));  // throws (fails) if it does not parse
+  EXPECT_EQ(report.at("statistics").at("complete"), false);
+  EXPECT_TRUE(contains(report.at("statistics").at("termination").get<std::string>(), "interrupted"));
+  EXPECT_GT(report.at("statistics").at("n_evaluations").get<long>(), 1);
+  EXPECT_TRUE(report.at("parameters").contains("hamaker.tip.A_J"));
+  ASSERT_TRUE(fs::exists(folder / "report.md"));
+  EXPECT_TRUE(contains(slurp(folder / "report.md"), "INCOMPLETE")) << slurp(folder / "report.md");
+}
+
+// ---- features and the noise estimate.
+
+// A hand-made sawtooth on a 1 nm axis, threshold 0.1 nN, forces in nN:
+//   x:  0    1    2     3    4     5    6    7    8    9    10   11    12   13  14
+//   f: 0.2  0.0 -0.25 -0.5 -0.75 -1.0 -0.7 -0.4 -0.6 -0.8 -0.3 -0.45 -0.6 0.0 0.0
+// Three rises from pulling minima: -1.0 -> -0.4 over two samples (0.6, the
+// full rise, not its first step), -0.8 -> -0.3 (0.5), -0.6 -> 0.0 (0.6);
+// mean drop 1.7/3 nN. Max pull 1.0 nN, max compression 0.2 nN. Work of
+// detachment: trapezoids of max(-f, 0) with dx = 1 nm; the pull is zero at
+// both ends, so it is dx times the sum of the interior pulls
+// 0 + 0.25 + 0.5 + 0.75 + 1.0 + 0.7 + 0.4 + 0.6 + 0.8 + 0.3 + 0.45 + 0.6 + 0 = 6.35 nN,
+// i.e. 6.35e-18 J. Detachment distance: from the first pulling point
+// (x = 2 nm) to the last one beyond the threshold (x = 12 nm): 10 nm.
+TEST_F(Fitter, FeaturesOfAHandMadeSawtooth) {
+  const std::vector<double> nN = {0.2, 0.0, -0.25, -0.5, -0.75, -1.0, -0.7, -0.4, -0.6, -0.8, -0.3, -0.45, -0.6, 0.0, 0.0};
+  std::vector<double> x, f;
+  for (std::size_t i = 0; i < nN.size(); ++i) {
+    x.push_back(1e-9 * static_cast<double>(i));
+    f.push_back(1e-9 * nN[i]);
+  }
+  const std::map<std::string, double> features = fit::curve_features(x, f, 0.1e-9);
+  for (const std::string& name : fit::feature_names()) EXPECT_TRUE(features.count(name)) << name;
+  EXPECT_EQ(features.at("rupture_count"), 3.0);
+  EXPECT_NEAR(features.at("mean_rupture_drop_N"), 1.7e-9 / 3.0, 1e-21);
+  EXPECT_NEAR(features.at("max_pull_force_N"), 1.0e-9, 1e-21);
+  EXPECT_NEAR(features.at("max_compression_force_N"), 0.2e-9, 1e-21);
+  EXPECT_NEAR(features.at("work_of_detachment_J"), 6.35e-18, 1e-30);
+  EXPECT_NEAR(features.at("detachment_distance_m"), 10e-9, 1e-21);
+}
+
+// White noise of sigma 1e-11 N on a smooth ramp with five large steps (0.3 nN
+// each, 30 sigma): the ramp only shifts the point differences by a constant
+// (removed by the median) and the steps are five outliers among 3999
+// differences, so 1.4826 MAD / sqrt 2 must return sigma within 10 % (the
+// estimator's own scatter for 4000 points is about 2 %).
+TEST_F(Fitter, EstimateNoiseIgnoresRampAndSteps) {
+  Random rng(11);
+  std::vector<double> f;
+  double step = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    if (i == 500 || i == 1200 || i == 2000 || i == 2700 || i == 3500) step += 0.3e-9;
+    f.push_back(-1e-9 + 2e-13 * i + step + kNoise * rng.normal());
+  }
+  EXPECT_NEAR(fit::estimate_noise(f), kNoise, 0.1 * kNoise);
+}
+
+}  // namespace
