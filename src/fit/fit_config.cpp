@@ -44,6 +44,9 @@ CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t i
   s.model_segment = model == "approach" ? ModelSegment::Approach
                     : model == "retract" ? ModelSegment::Retract : ModelSegment::Whole;
   s.axis = c.string("axis", {"displacement", "time"}) == "time" ? AxisMapping::Time : AxisMapping::Displacement;
+  if (s.axis == AxisMapping::Displacement && s.model_segment == ModelSegment::Whole) {
+    throw c.error("model_segment", "on a displacement axis the model must be one sweep: \"approach\" or \"retract\"");
+  }
   if (s.axis == AxisMapping::Time) {
     s.time_scale = c.number_or("time_scale", 1.0, Range::positive());
   } else {
@@ -78,6 +81,9 @@ CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t i
 FitParameter read_parameter(const JsonObject& params, const std::string& name, const json& scene,
                             const std::string& scene_path) {
   const json* current = io::find_dotted(scene, name);
+  if (current != nullptr && current->is_number_integer()) {
+    throw params.error(name, "the scene value at this key is an integer (a count), which cannot be fitted");
+  }
   if (current == nullptr || !current->is_number()) {
     throw params.error(name, "unknown parameter: the scene " + scene_path +
                                  " has no number at that key (parameters are dotted scene keys, e.g. contact.sliding.mu)");
@@ -159,7 +165,6 @@ FitConfig read_fit_config(const std::string& path) {
   const JsonObject r = root.object("residual");
   ResidualSpec& res = config.residual;
   res.kind = r.string("kind", {"pointwise", "features"}) == "features" ? ResidualKind::Features : ResidualKind::Pointwise;
-  res.grid_points = static_cast<int>(r.integer_or("grid_points", 200, 2, 1000000));
   if (res.kind == ResidualKind::Features) {
     const json& f = r.value("features");
     if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
@@ -176,7 +181,11 @@ FitConfig read_fit_config(const std::string& path) {
   }
   if (r.has("feature_sigmas")) {
     const JsonObject fs = r.object("feature_sigmas");
-    for (const auto& [name, v] : r.value("feature_sigmas").items()) res.feature_sigmas[name] = fs.number(name, Range::positive());
+    for (const auto& [name, v] : r.value("feature_sigmas").items()) {
+      const auto& known = feature_names();
+      if (std::find(known.begin(), known.end(), name) == known.end()) throw fs.error(name, "not a feature name");
+      res.feature_sigmas[name] = fs.number(name, Range::positive());
+    }
   }
   res.rupture_threshold_N = r.number_or("rupture_threshold_N", 0.0, Range::non_negative());
   res.loss = r.string_or("loss", "none", {"none", "huber", "cauchy", "soft_l1"});

@@ -333,16 +333,15 @@ TEST_F(Fitter, MarksAParameterTheCurveIsBlindToAsNotIdentifiable) {
 // residual it must equal the sum of the squared residuals of the reported
 // curves, which are simulated at the reported parameters.
 //
-// KNOWN FAILURE (bug in src/fit/fitter.cpp, not fixed here): the parameters
-// are taken as objective.best() at line 117, *before* covariance_at (line 121)
-// evaluates and records 1 + 2n more points around them (u and u +- step in
-// each direction); the statistics then read objective.best() again (lines
-// 126 and 133). Whenever one of the covariance's perturbed points is lower
-// than u -- certain for a fit stopped away from the optimum (out of budget),
-// possible for any fit the forward model's roughness leaves slightly off it --
-// chi_square, reduced chi-square, AIC and BIC describe a point that is not
-// the reported one. Here BOBYQA is stopped after 3 evaluations, far from the
-// optimum: the covariance's downhill point at u + 0.01 is lower than u.
+// Regression test: the covariance evaluates and records 1 + 2n more points
+// around the reported point u (u and u +- step in each direction). The
+// statistics used to read objective.best() again after it (src/fit/fitter.cpp
+// before c4db2d8), so whenever a perturbed point was lower than u -- certain
+// for a fit stopped away from the optimum -- chi_square, reduced chi-square,
+// AIC and BIC described a point that was not the reported one (here 23264
+// reported against 24154 at the reported parameters). BOBYQA is stopped after
+// 3 evaluations, far from the optimum, so that the covariance's downhill
+// point at u + 0.01 is lower than u.
 TEST_F(Fitter, ReportedChiSquareBelongsToTheReportedParameters) {
   const fit::FitResult r = fit("chi_square", base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}})));
   ASSERT_EQ(r.curves.size(), 1u);
@@ -358,17 +357,13 @@ TEST_F(Fitter, ReportedChiSquareBelongsToTheReportedParameters) {
 // cost. The curve: the synthetic one with every 40th point raised by 60 sigma
 // (41 one-sided outliers); Cauchy loss of scale 3 sigma; start x2 / x0.5.
 //
-// KNOWN FAILURE (bug, not fixed here): both stages return objective.best()
-// (src/fit/ceres_stage.cpp line 144, src/fit/nlopt_stage.cpp line 146, and
-// the fitter takes it again at src/fit/fitter.cpp line 117), and
-// Objective::record (src/fit/objective.cpp, record()) ranks evaluations by the
-// plain chi-square sum r_i^2 only. With outliers the lowest plain chi-square
-// among the evaluated points is an outlier-dragged point, not the robust
-// optimum the stage converged to, so the configured "loss" has little or no
-// effect on the reported parameters. (End to end, `run_fit` on this curve
-// with the Cauchy loss reports a point whose Cauchy cost is 5577 against
-// 3609 at the truth, while its plain chi-square is lower than the truth's:
-// 146293 vs 147691.)
+// Regression test: both stages return objective.best(), and
+// Objective::record used to rank evaluations by the plain chi-square sum r_i^2
+// (before c4db2d8). With outliers the lowest plain chi-square among the
+// evaluated points is an outlier-dragged point, not the robust optimum, so
+// the configured "loss" had little effect on the reported parameters: BOBYQA
+// had evaluated (1.004e-19, 0.975e-18) J at Cauchy cost 3609 but returned
+// (0.923e-19, 0.475e-18) J at cost 5610.
 TEST_F(Fitter, RobustLossStageReturnsItsRobustOptimum) {
   {
     std::ifstream in(curve_);
@@ -448,12 +443,9 @@ TEST_F(Fitter, RejectsReversedBounds) {
 }
 
 // The message must also say which value is outside which bounds, legibly.
-//
-// KNOWN FAILURE (bug in src/fit/fit_config.cpp, lines 83-84, not fixed here):
-// the numbers are formatted with std::to_string, i.e. "%f", so every SI-scale
-// value prints as 0.000000: the message reads "start value 0.000000 lies
-// outside the bounds [0.000000, 0.000000]" for initial 5e-17 in
-// [2e-19, 2e-17]. The last expectation below fails on that.
+// (Regression: the numbers used to be formatted with std::to_string, "%f",
+// so SI-scale values printed as "start value 0.000000 lies outside the bounds
+// [0.000000, 0.000000]".)
 TEST_F(Fitter, RejectsAStartOutsideTheBounds) {
   json config = base_config(json::array({{{"method", "ceres"}}}));
   config["parameters"]["hamaker.tip.A_J"]["initial"] = 5e-17;
@@ -501,36 +493,17 @@ TEST_F(Fitter, RejectsAnEmptyPipeline) {
 // configuration; bad input throws InputError naming the file, the key and
 // what was expected"), with the file and residual.features in the message.
 //
-// KNOWN FAILURE (bug in src/fit/fit_config.cpp / src/fit/forward_model.cpp,
-// not fixed here): read_fit_config (fit_config.cpp line 156) copies the
-// feature names without checking them; the check is only made when the
-// ForwardModel is built (forward_model.cpp, prepare(), lines 111-115), after
-// the measured curve has been read, and its InputError names the literal file
-// "fit configuration" instead of the configuration's path.
-// The test below therefore also tries the ForwardModel, so that it reports
-// both defects.
+// (Regression: read_fit_config used to accept unknown names; they were only
+// refused when the ForwardModel was built, after the curve had been read, with
+// the literal file "fit configuration" instead of the configuration's path.)
 TEST_F(Fitter, RejectsAnUnknownFeatureName) {
   json config = base_config(json::array({{{"method", "ceres"}}}));
   config["residual"] = {{"kind", "features"}, {"features", {"max_pull_force_N", "pull_off_force_N"}}};
-  const std::string path = write_config("unknown_feature", config);
-  std::string message;
-  bool thrown_by_reader = false;
-  try {
-    const fit::FitConfig c = fit::read_fit_config(path);
-    try {
-      const fit::ForwardModel model(c);
-    } catch (const InputError& e) {
-      message = e.what();
-    }
-  } catch (const InputError& e) {
-    thrown_by_reader = true;
-    message = e.what();
-  }
-  EXPECT_TRUE(thrown_by_reader) << "read_fit_config accepted the unknown feature 'pull_off_force_N'";
-  ASSERT_FALSE(message.empty()) << "the unknown feature was never refused";
-  EXPECT_TRUE(contains(message, path)) << message;
+  const std::string message = config_error("unknown_feature", config);
+  EXPECT_TRUE(contains(message, (dir_ / "unknown_feature" / "fit.json").string())) << message;
   EXPECT_TRUE(contains(message, "residual.features")) << message;
   EXPECT_TRUE(contains(message, "pull_off_force_N")) << message;
+  EXPECT_TRUE(contains(message, "max_pull_force_N")) << "the known names are listed: " << message;
 }
 
 // `sootfit fit` maps a configuration error to exit code 2 with the message on stderr.

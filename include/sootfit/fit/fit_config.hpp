@@ -36,7 +36,6 @@ enum class ResidualKind { Pointwise, Features };
 
 struct ResidualSpec {
   ResidualKind kind = ResidualKind::Pointwise;
-  int grid_points = 200;
   std::vector<std::string> features;             // names, see features.hpp
   std::map<std::string, double> feature_sigmas;  // overrides of the default scales
   double rupture_threshold_N = 0.0;              // 0: 5 noise levels
