@@ -48,26 +48,31 @@ CovarianceResult covariance_at(Objective& objective, const Eigen::VectorXd& u, d
   out.scaled = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
   out.identifiable.assign(static_cast<std::size_t>(n), true);
 
-  Eigen::VectorXd x = u;
-  ceres::Problem problem;
-  problem.AddResidualBlock(new FixedJacobianCost(r, J), nullptr, x.data());
-  ceres::Covariance::Options options;
-  options.algorithm_type = ceres::DENSE_SVD;
-  ceres::Covariance covariance(options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{x.data(), x.data()}};
-  if (covariance.Compute(blocks, &problem)) {
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(n, n);
-    covariance.GetCovarianceBlock(x.data(), x.data(), c.data());
-    out.scaled = c;
-    out.method = "ceres DENSE_SVD";
-    return out;
+  // The singular values tell whether J has full rank; only then is Ceres'
+  // DENSE_SVD covariance asked (it refuses rank-deficient problems).
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+  const Eigen::VectorXd s = svd.singularValues();
+  const double s_max = s.size() ? s[0] : 0.0;
+  const bool full_rank = s.size() == n && s_max > 0 && s[n - 1] > kRankTolerance * s_max;
+  if (full_rank) {
+    Eigen::VectorXd x = u;
+    ceres::Problem problem;
+    problem.AddResidualBlock(new FixedJacobianCost(r, J), nullptr, x.data());
+    ceres::Covariance::Options options;
+    options.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance covariance(options);
+    const std::vector<std::pair<const double*, const double*>> blocks = {{x.data(), x.data()}};
+    if (covariance.Compute(blocks, &problem)) {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(n, n);
+      covariance.GetCovarianceBlock(x.data(), x.data(), c.data());
+      out.scaled = c;
+      out.method = "ceres DENSE_SVD";
+      return out;
+    }
   }
 
   // Rank deficient: the right singular vectors of the small singular values
   // span what the data cannot tell apart; their large components are the culprits.
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
-  const Eigen::VectorXd s = svd.singularValues();
-  const double s_max = s.size() ? s[0] : 0.0;
   for (Eigen::Index k = 0; k < s.size(); ++k) {
     if (s_max > 0 && s[k] > kRankTolerance * s_max) continue;
     const Eigen::VectorXd v = svd.matrixV().col(k);
