@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libceres-dev libnlopt-cxx-dev libnlopt-dev
   libhdf5-dev libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
-  gnuplot-nox
+  gnuplot-nox python3
 )
 
 missing=()
