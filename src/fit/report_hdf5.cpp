@@ -14,6 +14,8 @@
 // Strings are variable-length UTF-8; flags are uint8 0/1; unknown numbers are NaN.
 #include <hdf5.h>
 
+#include "sootfit/io/hdf5_handles.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -28,69 +30,8 @@
 namespace sootfit::fit {
 namespace {
 
-// One HDF5 identifier, closed by its own H5?close when it goes out of scope.
-class Hid {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Hid() = default;
-  Hid(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  Hid(Hid&& other) noexcept
-      : id_(std::exchange(other.id_, H5I_INVALID_HID)), closer_(other.closer_) {}
-  Hid& operator=(Hid&& other) noexcept {
-    if (this != &other) {
-      reset();
-      id_ = std::exchange(other.id_, H5I_INVALID_HID);
-      closer_ = other.closer_;
-    }
-    return *this;
-  }
-  Hid(const Hid&) = delete;
-  Hid& operator=(const Hid&) = delete;
-  ~Hid() { reset(); }
-  hid_t get() const { return id_; }
-  // Closes now; returns false when HDF5 reports an error.
-  bool reset() {
-    const hid_t id = std::exchange(id_, H5I_INVALID_HID);
-    return id < 0 || closer_(id) >= 0;
-  }
-
- private:
-  hid_t id_ = H5I_INVALID_HID;
-  Closer closer_ = nullptr;
-};
-
-// The most specific message on HDF5's error stack.
-std::string hdf5_error() {
-  std::string message;
-  H5Ewalk2(
-      H5E_DEFAULT, H5E_WALK_UPWARD,
-      [](unsigned n, const H5E_error2_t* err, void* out) -> herr_t {
-        if (n == 0 && err->desc) *static_cast<std::string*>(out) = err->desc;
-        return 0;
-      },
-      &message);
-  H5Eclear2(H5E_DEFAULT);
-  return message.empty() ? "unknown HDF5 error" : message;
-}
-
-// A negative HDF5 result throws std::runtime_error naming the file.
-class Checker {
- public:
-  explicit Checker(std::string path) : path_(std::move(path)) {}
-  hid_t operator()(hid_t id, const std::string& what) const {
-    if (id < 0) fail(what);
-    return id;
-  }
-  void status(herr_t status, const std::string& what) const {
-    if (status < 0) fail(what);
-  }
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error("fit report " + path_ + ": cannot " + what + ": " + hdf5_error());
-  }
-
- private:
-  std::string path_;
-};
+using io::Checker;
+using io::Hid;
 
 // Scalar (no length) or rank-1 dataspace.
 Hid make_space(const Checker& check, std::optional<hsize_t> length) {
@@ -317,7 +258,7 @@ void write_report_hdf5(const std::string& path, const FitResult& result) {
   check_report_input(result);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through exceptions
   const std::string tmp = path + ".tmp";
-  const Checker check(path);
+  const io::Checker check("fit report", path);
   try {
     Hid file(
         check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + tmp),
