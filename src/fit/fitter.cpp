@@ -139,9 +139,11 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   s.termination = interrupted ? "interrupted: best point so far (" + termination + ")" : termination;
   s.complete = !interrupted && !exhausted;
 
-  // The curves at the best point (not counted as fit evaluations).
+  // The curves at the best point (not counted as fit evaluations); skipped
+  // after a stop request, which must end the run promptly.
   const Eigen::VectorXd theta = config.parameters.physical(u);
-  for (std::size_t k = 0; k < model.curves(); ++k) {
+  if (interrupted) out.warnings.push_back("interrupted: the fitted curves were not simulated again for the report");
+  for (std::size_t k = 0; k < model.curves() && !interrupted; ++k) {
     try {
       const ModelCurve m = model.simulate(k, theta);
       out.curves.push_back(model.comparison(k, m));

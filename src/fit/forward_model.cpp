@@ -139,12 +139,15 @@ afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) cons
   return io::read_scene_json(doc, config_.scene_path, config_.scene_text);
 }
 
-ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta) const {
+ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop) const {
   const PreparedCurve& c = curves_[k];
   const afm::Scene s = scene(k, theta);
   if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
   afm::Experiment experiment(s);
-  const afm::ExperimentResult run = experiment.run();
+  afm::RunOptions options;
+  options.stop = stop;
+  const afm::ExperimentResult run = experiment.run(options);
+  if (!run.complete) throw Interrupted();
   const SimulatedAxis sim = ascending(simulated_axis(run.curve, c.spec));
   const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
   ModelCurve model;

@@ -58,6 +58,7 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
   const std::size_t n_curves = model_.curves();
   std::vector<Evaluation> out(points.size());
   std::vector<char> failed(points.size() * n_curves, 0);
+  std::vector<char> interrupted(points.size() * n_curves, 0);
   for (std::size_t p = 0; p < points.size(); ++p) {
     out[p].scaled = points[p];
     out[p].residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
@@ -67,15 +68,23 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
     const std::size_t p = task / n_curves, k = task % n_curves;
     const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
     try {
-      const ModelCurve curve = model_.simulate(k, params.physical(points[p]));
+      const ModelCurve curve = model_.simulate(k, params.physical(points[p]), stop_);
       out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) = model_.residuals(k, curve);
+    } catch (const Interrupted&) {
+      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      interrupted[task] = 1;
     } catch (const InstabilityError&) {
       out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
       failed[task] = 1;
     }
   });
   for (std::size_t p = 0; p < points.size(); ++p) {
-    for (std::size_t k = 0; k < n_curves; ++k) out[p].failed = out[p].failed || failed[p * n_curves + k];
+    bool cut_short = false;
+    for (std::size_t k = 0; k < n_curves; ++k) {
+      out[p].failed = out[p].failed || failed[p * n_curves + k];
+      cut_short = cut_short || interrupted[p * n_curves + k];
+    }
+    out[p].interrupted = cut_short;
     out[p].chi_square = out[p].residuals.squaredNorm();
     out[p].cost = cost_of(out[p].residuals);
     record(out[p]);
@@ -91,7 +100,11 @@ Evaluation Objective::compute(const Eigen::VectorXd& scaled) const {
   for (std::size_t k = 0; k < model_.curves(); ++k) {
     const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
     try {
-      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) = model_.residuals(k, model_.simulate(k, theta));
+      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) =
+          model_.residuals(k, model_.simulate(k, theta, stop_));
+    } catch (const Interrupted&) {
+      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      e.interrupted = true;
     } catch (const InstabilityError&) {
       e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
       e.failed = true;
@@ -129,6 +142,9 @@ Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
 }
 
 void Objective::record(const Evaluation& e) {
+  // A run cut short by a stop request is not a point of the fit (the very
+  // first one is kept all the same, so that there is a best point to report).
+  if (e.interrupted && !history_.empty()) return;
   history_.push_back(e);
   if (e.failed) ++failures_;
   if (history_.size() == 1 || e.cost < history_[best_].cost) best_ = history_.size() - 1;

@@ -16,6 +16,11 @@
 
 namespace sootfit::fit {
 
+// A forward run stopped by a stop request before it finished.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted") {}
+};
+
 // One measured curve, prepared for comparison.
 struct PreparedCurve {
   CurveSpec spec;
@@ -55,8 +60,9 @@ class ForwardModel {
 
   // Scene of curve k at the physical parameter values theta.
   afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta) const;
-  // Runs curve k's simulation at theta. Throws InstabilityError if it blows up.
-  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta) const;
+  // Runs curve k's simulation at theta. Throws InstabilityError if it blows
+  // up, and Interrupted when `stop` is set during the run.
+  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr) const;
   // Residuals of curve k: (model - measured) / sigma, pointwise or per feature.
   Eigen::VectorXd residuals(std::size_t k, const ModelCurve& model) const;
 

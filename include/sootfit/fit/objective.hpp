@@ -22,6 +22,7 @@ struct Evaluation {
   double chi_square;          // sum of squares
   double cost;                // what the optimisers minimise: sum of the robust loss of the squares
   bool failed = false;        // the forward run became unstable
+  bool interrupted = false;   // cut short by a stop request: not a point of the fit
 };
 
 class Objective {

@@ -48,6 +48,7 @@ struct FidelityOptions {
   std::vector<double> cutoff_multiples{1.0, 0.5, 0.25, 0.1};
   std::vector<int> filter_every_steps{1, 4, 16, 64};
   double tolerance = 0.02;                   // recommendation: max error below this fraction of the peak
+  double timing_tolerance = 0.1;             // recommendation: CPU times within this fraction count as equal
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const std::string&)> log;  // one line per run
   std::function<void(std::uint64_t, std::uint64_t, double, double)> progress;  // within a run
@@ -60,6 +61,7 @@ struct FidelityRow {
   bool reference = false;
   bool scene_value = false;     // the scene's own setting
   double wall_seconds = 0.0;    // Experiment construction + run
+  double cpu_seconds = 0.0;     // the same in CPU time of the process (the run is single-threaded)
   std::uint64_t steps = 0;
   double rms_error_rel = 0.0;   // NaN when the run failed
   double max_error_rel = 0.0;
@@ -73,6 +75,7 @@ struct FidelityStudy {
   double dt_stability_limit_s = 0.0;
   double scene_dt_s = 0.0;
   double tolerance = 0.02;
+  double timing_tolerance = 0.1;
   std::vector<FidelityRow> rows;       // knob by knob, values ascending
   std::vector<std::string> notes;
   bool complete = true;
@@ -80,8 +83,10 @@ struct FidelityStudy {
 
 FidelityStudy run_fidelity_study(const std::string& scene_path, const FidelityOptions& options);
 
-// The cheapest (least wall time) row of `knob` whose max error is below the
-// tolerance, or nullptr.
+// The cheapest row of `knob` (least CPU time: the wall time of a shared
+// machine follows its load) whose max error is below the tolerance, or
+// nullptr; rows within the timing tolerance of the cheapest count as equally
+// cheap, and the most accurate of them is taken.
 const FidelityRow* recommended(const FidelityStudy& study, const std::string& knob);
 std::vector<std::string> study_knobs(const FidelityStudy& study);
 
