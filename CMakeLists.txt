@@ -30,6 +30,13 @@ sootfit_require(CLI11 libcli11-dev CONFIG)
 
 # sqrt without errno handling: same results, fewer branches in the force loops.
 add_compile_options(-fno-math-errno)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer on every target (tools/sanitize.sh).
+option(SOOTFIT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(SOOTFIT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 set(SOOTFIT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 # The library: every layer under src/ except the command-line front end.

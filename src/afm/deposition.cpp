@@ -31,6 +31,8 @@ void check_options(const Scene& scene, const DepositionOptions& o) {
   if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
     throw InputError(where, "ke_per_particle_J", "expected a positive, finite energy, got " + text(o.ke_per_particle_J));
   if (o.rest_steps < 1) throw InputError(where, "rest_steps", "expected at least 1 step");
+  if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
+    throw InputError(where, "rest_displacement_m", "expected a positive, finite length, got " + text(o.rest_displacement_m));
   if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
     throw InputError(where, "max_time_s", "expected a positive, finite time, got " + text(o.max_time_s));
   if (!std::isfinite(o.touching_gap_m))
@@ -123,7 +125,9 @@ DepositionResult deposit(const Scene& scene, const DepositionOptions& o) {
   const double inertia = spec.particles.inertia_kg_m2();
   const double ke_limit = o.ke_per_particle_J * static_cast<double>(n);
   const double touch_z = z_sub + R + o.touching_gap_m;  // a centre below this touches
+  const double max_move2 = o.rest_displacement_m * o.rest_displacement_m;
   const auto& state = sim.state();
+  std::vector<Vec3> anchor;  // positions at the first quiet step of the current window
   std::uint64_t quiet = 0;
   double ke = 0.0;
   double next_progress = o.progress_interval_s;
@@ -140,7 +144,21 @@ DepositionResult deposit(const Scene& scene, const DepositionOptions& o) {
       on_substrate = on_substrate || state.x[i].z() < touch_z;
     }
     ke *= 0.5;
-    quiet = ke < ke_limit && on_substrate ? quiet + 1 : 0;
+    if (ke < ke_limit && on_substrate) {
+      if (quiet == 0) {
+        anchor = state.x;
+      } else {
+        bool still = true;
+        for (std::size_t i = 0; i < n && still; ++i) still = (state.x[i] - anchor[i]).squaredNorm() <= max_move2;
+        if (!still) {  // moved too far: a new window starts here
+          anchor = state.x;
+          quiet = 0;
+        }
+      }
+      ++quiet;
+    } else {
+      quiet = 0;
+    }
     if (quiet >= o.rest_steps) {
       result.came_to_rest = true;
       break;
@@ -148,7 +166,7 @@ DepositionResult deposit(const Scene& scene, const DepositionOptions& o) {
     if (o.progress && (sim.steps_done() & 1023) == 0) {
       const double w = wall();
       if (w >= next_progress) {
-        o.progress(sim.steps_done(), result.max_steps, sim.time_s(), w);
+        o.progress({sim.steps_done(), result.max_steps, sim.time_s(), w, ke / static_cast<double>(n), quiet});
         next_progress = w + o.progress_interval_s;
       }
     }

@@ -326,6 +326,23 @@ bool sweep(const Base& b, const FidelityOptions& o, const std::vector<Variant>& 
   return true;
 }
 
+// A time step with a clearly smaller error than a finer one (half of it, the
+// finer one above the tolerance): the curve does not converge smoothly in dt.
+void dt_convergence_note(FidelityStudy& study) {
+  const FidelityRow* worse = nullptr;
+  for (const FidelityRow& r : study.rows) {
+    if (r.knob != kDt || !std::isfinite(r.max_error_rel)) continue;
+    if (worse && r.max_error_rel < 0.5 * worse->max_error_rel) {
+      study.notes.push_back("dt_fraction: the error is not monotone in dt (" + percent(worse->max_error_rel) + " at " +
+                            num(worse->value) + ", " + percent(r.max_error_rel) + " at " + num(r.value) +
+                            "): the curve depends on the step beyond a smooth discretisation error (contact events, a "
+                            "bifurcation of the aggregate's response), so the reference itself is not shown to be converged");
+      return;
+    }
+    if (r.max_error_rel > study.tolerance && (!worse || r.max_error_rel > worse->max_error_rel)) worse = &r;
+  }
+}
+
 }  // namespace
 
 CurveError curve_error(const std::vector<double>& ref_axis, const std::vector<double>& ref_force,
@@ -363,6 +380,7 @@ FidelityStudy run_fidelity_study(const std::string& scene_path, const FidelityOp
       break;
     }
   }
+  dt_convergence_note(study);
   return study;
 }
 
@@ -701,16 +719,20 @@ std::string parameter_table(const PipelineStudy& study) {
   return o.str();
 }
 
+constexpr double kAcceptableError = 0.05;  // "recovers the truth": mean relative error below 5 %
+
 std::string best_line(const PipelineStudy& study) {
   const PipelineRow* accurate = nullptr;
   const PipelineRow* fastest = nullptr;
   for (const PipelineRow& r : study.rows) {
     if (std::isfinite(r.mean_relative_error) && (!accurate || r.mean_relative_error < accurate->mean_relative_error)) accurate = &r;
-    if (std::isfinite(r.mean_wall_seconds) && (!fastest || r.mean_wall_seconds < fastest->mean_wall_seconds)) fastest = &r;
+    if (r.mean_relative_error < kAcceptableError && (!fastest || r.mean_wall_seconds < fastest->mean_wall_seconds)) fastest = &r;
   }
-  if (!accurate || !fastest) return "No pipeline finished.";
-  return "Lowest error: **" + accurate->pipeline.name + "** (" + percent(accurate->mean_relative_error) + ", " +
-         num(accurate->mean_wall_seconds, 3) + " s per fit). Fastest: **" + fastest->pipeline.name + "** (" +
+  if (!accurate) return "No pipeline finished.";
+  std::string line = "Lowest error: **" + accurate->pipeline.name + "** (" + percent(accurate->mean_relative_error) + ", " +
+                     num(accurate->mean_wall_seconds, 3) + " s per fit). ";
+  if (!fastest) return line + "No pipeline recovers the truth to within " + percent(kAcceptableError) + ".";
+  return line + "Fastest within " + percent(kAcceptableError) + " mean relative error: **" + fastest->pipeline.name + "** (" +
          num(fastest->mean_wall_seconds, 3) + " s per fit, " + percent(fastest->mean_relative_error) + ").";
 }
 
@@ -729,7 +751,8 @@ std::string pipelines_markdown(const PipelineStudy& study) {
       << (r.recovery.complete ? "yes" : "no (a budget ran out)") << " |\n";
   o << "\n" << best_line(study) << "\n\nThe mean relative error is the mean over the parameters of the mean over seeds of "
     << "|fitted - truth| / |truth|; coverage is the fraction of seeds whose 95 % interval holds the truth, averaged over "
-    << "the parameters.\n\n## Per parameter\n\n" << parameter_table(study);
+    << "the parameters. A fit stuck in a wrong minimum can still cover the truth with a huge standard error: read the "
+    << "coverage together with the relative error and the standard error below.\n\n## Per parameter\n\n" << parameter_table(study);
   std::vector<std::string> warnings;
   for (const PipelineRow& r : study.rows)
     for (const std::string& w : r.recovery.warnings)
@@ -745,9 +768,12 @@ void write_pipeline_plot(const std::string& png_path, const PipelineStudy& study
   Scratch scratch;
   std::ostringstream rows;
   rows << std::setprecision(10);
+  std::vector<const PipelineRow*> shown;
   for (const PipelineRow& r : study.rows)
-    if (plottable(r.mean_wall_seconds, r.mean_relative_error))
-      rows << r.mean_wall_seconds << ' ' << r.mean_relative_error << " \"" << r.pipeline.name << "\"\n";
+    if (plottable(r.mean_wall_seconds, r.mean_relative_error)) shown.push_back(&r);
+  std::sort(shown.begin(), shown.end(), [](auto* a, auto* b) { return a->mean_wall_seconds < b->mean_wall_seconds; });
+  for (std::size_t n = 0; n < shown.size(); ++n)  // labels alternately above and below, in order of wall time
+    rows << shown[n]->mean_wall_seconds << ' ' << shown[n]->mean_relative_error << " \"" << shown[n]->pipeline.name << "\" " << n % 2 << "\n";
   std::ostringstream gp;
   gp << "set title " << gp_string("Optimiser pipelines: " + study.config + ", " + std::to_string(study.seeds) + " seed(s)")
      << " noenhanced\nset xlabel 'wall time per fit (s)'\nset ylabel 'mean relative parameter error'\nunset key\n"
@@ -757,7 +783,8 @@ void write_pipeline_plot(const std::string& png_path, const PipelineStudy& study
   } else {
     const std::string file = gp_string(scratch.write("pipelines.dat", rows.str()));
     gp << "plot " << file << " using 1:2 with points pt 7 ps 1.5 lc rgb '#1f77b4', \\\n     " << file
-       << " using 1:2:3 with labels offset 1,0.8 left noenhanced\n";
+       << " using 1:($4 == 0 ? $2 : 1/0):3 with labels offset 1,0.8 left noenhanced, \\\n     " << file
+       << " using 1:($4 == 1 ? $2 : 1/0):3 with labels offset 1,-0.8 left noenhanced\n";
   }
   run_gnuplot(scratch, gp.str(), png_path);
 }

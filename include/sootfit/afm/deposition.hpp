@@ -29,6 +29,15 @@
 
 namespace sootfit::afm {
 
+struct DepositionProgress {
+  std::uint64_t step = 0;
+  std::uint64_t max_steps = 0;
+  double time_s = 0.0;
+  double wall_s = 0.0;
+  double ke_per_particle_J = 0.0;  // at this step
+  std::uint64_t quiet_steps = 0;   // consecutive steps meeting the rest conditions so far
+};
+
 struct DepositionOptions {
   // Orientation: this rotation vector (axis times angle, rad; zero: as given)
   // when set, otherwise a uniformly random rotation drawn from rotation_seed.
@@ -36,16 +45,26 @@ struct DepositionOptions {
   std::uint64_t rotation_seed = 1;
   double speed_m_s = 1.0;        // initial speed of every particle, downwards; >= 0
   double start_gap_R = 0.1;      // gap under the lowest sphere at the start, in units of R; >= 0
-  double ke_per_particle_J = 1e-22;  // rest: total kinetic energy / N below this ...
-  std::uint64_t rest_steps = 2000;   // ... for this many consecutive steps (>= 1)
-  double max_time_s = 2e-8;          // time limit (> 0): then came_to_rest is false
+  // Rest: for rest_steps consecutive steps, (1) the total kinetic energy / N
+  // stays below ke_per_particle_J, (2) some particle touches the substrate
+  // and (3) no particle moves more than rest_displacement_m away from where
+  // it was at the first of these steps. (3) is what rejects the turning
+  // points of slow rocking: an aggregate standing on two or three contacts
+  // rocks with periods of 50-200 ns and nm amplitudes; at each turning point
+  // its kinetic energy passes through zero and stays below 1e-22 J for up to
+  // 15 ns, but over a 10 ns window it moves by several 0.01 nm. A settled
+  // aggregate still vibrates (kinetic energy 1e-24 ... 1e-29 J per particle)
+  // with amplitudes of a few pm. Defaults are for dt = 5e-14 s (set A).
+  double ke_per_particle_J = 1e-22;
+  std::uint64_t rest_steps = 200000;  // >= 1 (10 ns at dt = 5e-14 s)
+  double rest_displacement_m = 1e-11; // > 0
+  double max_time_s = 2e-6;           // time limit (> 0): then came_to_rest is false
   // A particle touches the substrate when the gap under it, z - R - z_substrate,
   // is below this (an overlap is a negative gap). Used for the rest condition
   // and the count in the result.
   double touching_gap_m = 1e-10;
-  // Called about every progress_interval_s of wall time with (step, max_steps,
-  // simulated time, wall seconds); may be empty.
-  std::function<void(std::uint64_t, std::uint64_t, double, double)> progress;
+  // Called about every progress_interval_s of wall time; may be empty.
+  std::function<void(const DepositionProgress&)> progress;
   double progress_interval_s = 2.0;
   const std::atomic<bool>* stop = nullptr;  // when set to true, the run stops (interrupted)
 };

@@ -1,0 +1,326 @@
+// sootfit deposit SCENE [--aggregate FILE | -n N ...] [--rotation-seed S |
+// --rotation ax,ay,az] -o OUT [--necks-out NECKS.csv]: drops an aggregate onto
+// the substrate with the scene's physics until it rests (afm/deposition.hpp),
+// and writes the deposited aggregate, its intact necks and a summary.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "sootfit/afm/deposition.hpp"
+#include "sootfit/core/atomic_file.hpp"
+#include "sootfit/core/errors.hpp"
+#include "sootfit/dem/aggregate_generator.hpp"
+#include "sootfit/io/aggregate_io.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace sootfit::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct DepositCliOptions {
+  std::string scene;
+  std::vector<std::string> sets;
+  std::optional<std::string> aggregate;
+  std::optional<double> length_unit_m;
+  std::optional<int> n;
+  double df = 1.8;
+  double kf = 1.3;
+  std::uint64_t seed = 1;
+  std::optional<std::uint64_t> rotation_seed;
+  std::optional<std::string> rotation;
+  double speed_m_s = 1.0;
+  double start_gap_R = 0.1;
+  double ke_per_particle_J = 1e-22;
+  std::uint64_t rest_steps = 200000;
+  double rest_displacement_m = 1e-11;
+  double max_time_s = 2e-6;
+  std::string out;
+  std::optional<std::string> necks_out;
+  bool quiet = false;
+  // Which of the generator options were given (they need -n).
+  CLI::Option* df_option = nullptr;
+  CLI::Option* kf_option = nullptr;
+  CLI::Option* seed_option = nullptr;
+};
+
+const std::string kCommandLine = "command line";
+
+std::string number(double value) {
+  std::ostringstream o;
+  o.precision(6);
+  o << value;
+  return o.str();
+}
+
+// The scene's particle radius, needed before the scene is read (to generate
+// an aggregate, or to give a file's unit). A scene whose radius cannot be
+// found this way is read normally, so that the reader reports what is wrong.
+double scene_radius(const std::string& path, const std::vector<io::SceneOverride>& overrides) {
+  try {
+    std::ifstream in(path);
+    json document = json::parse(in);
+    for (const io::SceneOverride& o : overrides) io::set_dotted(document, o.key, o.value, path);
+    const json* r = io::find_dotted(document, "particles.radius_m");
+    if (r && r->is_number() && r->get<double>() > 0.0 && std::isfinite(r->get<double>())) return r->get<double>();
+  } catch (const std::exception&) {
+  }
+  io::read_scene(path, overrides);  // throws the reader's own error
+  throw InputError(path, "particles.radius_m", "expected a positive particle radius");
+}
+
+dem::Vec3 parse_rotation(const std::string& text) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string part;
+  while (std::getline(in, part, ',')) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    while (used < part.size() && std::isspace(static_cast<unsigned char>(part[used]))) ++used;
+    if (part.empty() || used != part.size() || !std::isfinite(v)) {
+      throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+    }
+    values.push_back(v);
+  }
+  if (values.size() != 3) {
+    throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+  }
+  return {values[0], values[1], values[2]};
+}
+
+void check(const DepositCliOptions& o) {
+  if (o.aggregate && o.n) throw InputError(kCommandLine, "--aggregate", "give either --aggregate or -n, not both");
+  if (!o.n && (o.df_option->count() || o.kf_option->count() || o.seed_option->count()))
+    throw InputError(kCommandLine, "--df/--kf/--seed", "these choose a generated aggregate and need -n");
+  if (o.length_unit_m && !o.aggregate) throw InputError(kCommandLine, "--length-unit-m", "only applies to --aggregate");
+  if (o.length_unit_m && (!(*o.length_unit_m > 0.0) || !std::isfinite(*o.length_unit_m)))
+    throw InputError(kCommandLine, "--length-unit-m", "expected a positive, finite length in metres");
+  if (o.n && *o.n < 2) throw InputError(kCommandLine, "-n", "expected at least 2 particles, got " + std::to_string(*o.n));
+  if (o.n && !(o.df > 1.0 && o.df < 3.0))
+    throw InputError(kCommandLine, "--df", "expected a fractal dimension in (1, 3), got " + number(o.df));
+  if (o.n && (!(o.kf > 0.0) || !std::isfinite(o.kf)))
+    throw InputError(kCommandLine, "--kf", "expected a positive, finite prefactor, got " + number(o.kf));
+  if (o.rotation && o.rotation_seed)
+    throw InputError(kCommandLine, "--rotation", "give either --rotation or --rotation-seed, not both");
+  if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
+    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number(o.speed_m_s));
+  if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
+    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number(o.start_gap_R));
+  if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
+    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number(o.ke_per_particle_J));
+  if (o.rest_steps < 1) throw InputError(kCommandLine, "--rest-steps", "expected at least 1 step");
+  if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
+    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number(o.rest_displacement_m));
+  if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
+    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number(o.max_time_s));
+}
+
+// Removes a temporary file when it goes out of scope.
+struct TemporaryFile {
+  fs::path path;
+  ~TemporaryFile() {
+    std::error_code ignored;
+    if (!path.empty()) fs::remove(path, ignored);
+  }
+};
+
+json pairs_json(const std::vector<double>& v) { return json(v); }
+
+int run_deposit(const DepositCliOptions& o) {
+  check(o);
+  const dem::Vec3 rotation_vector = o.rotation ? parse_rotation(*o.rotation) : dem::Vec3::Zero();
+  const io::AggregateFormat out_format = io::format_from_extension(o.out);
+
+  std::vector<io::SceneOverride> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(io::SceneOverride::parse(s));
+
+  json source = {{"from", "scene"}};
+  TemporaryFile temporary;
+  if (o.aggregate) {
+    const io::AggregateFormat format = io::format_from_extension(*o.aggregate);
+    const double unit = o.length_unit_m ? *o.length_unit_m : scene_radius(o.scene, overrides);
+    overrides.push_back({"aggregate.file", fs::absolute(*o.aggregate).string()});
+    overrides.push_back({"aggregate.format", io::to_string(format)});
+    overrides.push_back({"aggregate.length_unit_m", unit});
+    source = {{"from", "file"}, {"file", *o.aggregate}, {"format", io::to_string(format)}, {"length_unit_m", unit}};
+  } else if (o.n) {
+    const double R = scene_radius(o.scene, overrides);
+    dem::AggregateTarget target{*o.n};
+    target.fractal_dimension = o.df;
+    target.prefactor = o.kf;
+    target.radius_m = R;
+    target.seed = o.seed;
+    const dem::GeneratedAggregate generated = dem::generate_aggregate(target);
+    // In metres (unit 1, which reads back bitwise), so that the scene reader
+    // sees exactly the generated centres and builds their necks.
+    static int counter = 0;
+    temporary.path = fs::temp_directory_path() /
+                     ("sootfit_deposit_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".xyz");
+    io::write_aggregate(temporary.path.string(), {generated.positions_m}, io::AggregateFormat::Xyz, 1.0);
+    overrides.push_back({"aggregate.file", temporary.path.string()});
+    overrides.push_back({"aggregate.format", "xyz"});
+    overrides.push_back({"aggregate.length_unit_m", 1.0});
+    source = {{"from", "generated"}, {"n", *o.n}, {"df", o.df}, {"kf", o.kf}, {"seed", o.seed},
+              {"measured_df", generated.fitted_df}, {"measured_kf", generated.fitted_kf}, {"rg_m", generated.rg_m}};
+  }
+  const afm::Scene scene = io::read_scene(o.scene, overrides);
+  for (const std::string& w : scene.warnings) std::cerr << "warning: " << o.scene << ": " << w << "\n";
+  if (!scene.dem.substrate) {
+    throw InputError(o.scene, "substrate", "deposition needs a substrate to land on: the scene has no \"substrate\" block");
+  }
+
+  afm::DepositionOptions options;
+  if (o.rotation) options.rotation_vector_rad = rotation_vector;
+  options.rotation_seed = o.rotation_seed.value_or(1);
+  options.speed_m_s = o.speed_m_s;
+  options.start_gap_R = o.start_gap_R;
+  options.ke_per_particle_J = o.ke_per_particle_J;
+  options.rest_steps = o.rest_steps;
+  options.rest_displacement_m = o.rest_displacement_m;
+  options.max_time_s = o.max_time_s;
+  if (!o.quiet) {
+    options.progress = [](const afm::DepositionProgress& p) {
+      std::fprintf(stderr,
+                   "deposit: step %llu (limit %llu), t = %.4g s, kinetic energy per particle %.3g J, "
+                   "%llu quiet steps, %.1f s elapsed\n",
+                   static_cast<unsigned long long>(p.step), static_cast<unsigned long long>(p.max_steps), p.time_s,
+                   p.ke_per_particle_J, static_cast<unsigned long long>(p.quiet_steps), p.wall_s);
+    };
+  }
+  install_stop_handlers();
+  options.stop = &stop_requested();
+  const afm::DepositionResult result = afm::deposit(scene, options);
+
+  // The deposited aggregate, in units of R; what the summary reports is what
+  // the file gives back when it is read.
+  const double R = scene.dem.particles.radius_m;
+  const fs::path out_path(o.out);
+  if (out_path.has_parent_path()) fs::create_directories(out_path.parent_path());
+  io::write_aggregate(o.out, {result.positions_m}, out_format, R);
+  const std::vector<dem::Vec3> written = io::read_aggregate(o.out, out_format, R).positions_m;
+  const afm::RestingStats rest = afm::resting_stats(written, R, result.substrate_z_m, options.touching_gap_m);
+
+  if (o.necks_out) {
+    const fs::path necks_path(*o.necks_out);
+    if (necks_path.has_parent_path()) fs::create_directories(necks_path.parent_path());
+    write_file_atomic(*o.necks_out, [&](std::ostream& out) {
+      out << "particle_i,particle_j\n";
+      for (const dem::PairIndex& p : result.intact_necks) out << p.first << ',' << p.second << '\n';
+    });
+  }
+
+  const Eigen::Quaterniond& q = result.rotation;
+  json rotation = o.rotation ? json{{"vector_rad", pairs_json({rotation_vector.x(), rotation_vector.y(), rotation_vector.z()})}}
+                             : json{{"seed", options.rotation_seed}};
+  rotation["quaternion_wxyz"] = pairs_json({q.w(), q.x(), q.y(), q.z()});
+  const fs::path summary_path = out_path.parent_path() / (out_path.stem().string() + ".summary.json");
+  json summary = {
+      {"scene", o.scene},
+      {"aggregate", source},
+      {"particles", written.size()},
+      {"radius_m", R},
+      {"rotation", rotation},
+      {"speed_m_s", o.speed_m_s},
+      {"start_gap_m", result.start_gap_m},
+      {"substrate_z_m", result.substrate_z_m},
+      {"lowest_center_z_m", rest.lowest_center_z_m},
+      {"highest_center_z_m", rest.highest_center_z_m},
+      {"height_m", rest.highest_center_z_m + R - result.substrate_z_m},
+      {"touching_substrate", rest.touching},
+      {"touching_gap_m", options.touching_gap_m},
+      {"necks_initial", result.initial_necks.size()},
+      {"necks_intact", result.intact_necks.size()},
+      {"came_to_rest", result.came_to_rest},
+      {"rest_criterion",
+       {{"ke_per_particle_J", o.ke_per_particle_J}, {"steps", o.rest_steps}, {"displacement_m", o.rest_displacement_m}}},
+      {"final_ke_per_particle_J", result.final_ke_per_particle_J},
+      {"simulated_time_s", result.time_s},
+      {"max_time_s", o.max_time_s},
+      {"steps", result.steps},
+      {"dt_s", result.dt_s},
+      {"wall_seconds", result.wall_s},
+      {"interrupted", result.interrupted},
+      {"output", o.out},
+      {"output_format", io::to_string(out_format)},
+      {"output_length_unit_m", R},
+      {"necks_out", o.necks_out ? json(*o.necks_out) : json(nullptr)},
+  };
+  write_file_atomic(summary_path.string(), summary.dump(2) + "\n");
+  std::cout << summary.dump(2) << "\n";
+  std::cout << "deposited " << written.size() << " particles: " << (result.came_to_rest ? "at rest" : "NOT at rest")
+            << " after " << result.steps << " steps (" << result.time_s << " s), " << rest.touching
+            << " touching the substrate; written to " << o.out << ", summary " << summary_path.string() << "\n";
+  if (result.interrupted) {
+    std::cerr << "deposit: interrupted at step " << result.steps << "; the outputs hold the state reached\n";
+    return 130;
+  }
+  if (!result.came_to_rest) {
+    std::cerr << "warning: deposit: the aggregate did not come to rest within " << o.max_time_s
+              << " s (kinetic energy per particle " << result.final_ke_per_particle_J << " J at the end, threshold "
+              << o.ke_per_particle_J << " J, to be held for " << o.rest_steps << " steps with no particle moving more than "
+              << o.rest_displacement_m << " m); the output holds the state at the time limit (--max-time-s)\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command add_deposit(CLI::App& app) {
+  auto o = std::make_shared<DepositCliOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "deposit", "Drop an aggregate onto the substrate with a scene's physics until it rests, and write it");
+  sub->add_option("scene", o->scene, "Scene file giving the physics (and the aggregate, unless --aggregate or -n)")
+      ->required();
+  sub->add_option("--set", o->sets, "Override a scene value: dotted.key=value (repeatable)");
+  sub->add_option("--aggregate", o->aggregate,
+                  "Aggregate file to deposit instead of the scene's (format from the extension)");
+  sub->add_option("--length-unit-m", o->length_unit_m,
+                  "Metres per unit of the --aggregate file (default: the scene's particle radius)");
+  sub->add_option("-n,--particles", o->n, "Generate a fractal aggregate of this many spheres instead (>= 2)");
+  o->df_option = sub->add_option("--df", o->df, "Fractal dimension of the generated aggregate")->capture_default_str();
+  o->kf_option = sub->add_option("--kf", o->kf, "Fractal prefactor of the generated aggregate")->capture_default_str();
+  o->seed_option = sub->add_option("--seed", o->seed, "Seed of the generated aggregate")->capture_default_str();
+  sub->add_option("--rotation-seed", o->rotation_seed, "Seed of the uniformly random orientation (default 1)");
+  sub->add_option("--rotation", o->rotation, "Orientation as a rotation vector ax,ay,az in rad (0,0,0: as given)");
+  sub->add_option("--speed", o->speed_m_s, "Initial downward speed of every particle, m/s")->capture_default_str();
+  sub->add_option("--start-gap", o->start_gap_R, "Start gap under the lowest sphere, in units of R")
+      ->capture_default_str();
+  sub->add_option("--ke-per-particle-J", o->ke_per_particle_J,
+                  "At rest when the kinetic energy per particle stays below this")
+      ->capture_default_str();
+  sub->add_option("--rest-steps", o->rest_steps, "... for this many consecutive steps, with a particle on the substrate")
+      ->capture_default_str();
+  sub->add_option("--rest-displacement-m", o->rest_displacement_m,
+                  "... in which no particle moves farther than this, m")
+      ->capture_default_str();
+  sub->add_option("--max-time-s", o->max_time_s, "Time limit, s")->capture_default_str();
+  sub->add_option("-o,--out", o->out, "Deposited aggregate (.txt/.dat Mackowski, .vtk, .csv/.xyz; units of R)")
+      ->required();
+  sub->add_option("--necks-out", o->necks_out, "CSV of the necks intact at the end (particle_i,particle_j)");
+  sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
+  sub->footer(
+      "Also writes <OUT folder>/<OUT name without extension>.summary.json and prints it. Exit codes: 0 done\n"
+      "(came_to_rest in the summary says whether it settled), 2 bad input, 3 unstable simulation, 130 interrupted.");
+  return [sub, o]() { return sub->parsed() ? run_deposit(*o) : -1; };
+}
+
+}  // namespace sootfit::cli

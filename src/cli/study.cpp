@@ -1,0 +1,140 @@
+// sootfit study fidelity SCENE [--set k=v ...] -o DIR: error of the force
+// curve against run time, one fidelity knob at a time.
+// sootfit study pipelines FIT_CONFIG --truth k=v ... --noise SIGMA [--seeds K]
+// -o DIR: synthetic recovery of the fit with each optimiser pipeline.
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "sootfit/core/errors.hpp"
+#include "sootfit/fit/study.hpp"
+
+namespace sootfit::cli {
+
+namespace {
+
+struct FidelityArgs {
+  std::string scene;
+  std::vector<std::string> sets;
+  std::string out_dir;
+  fit::FidelityOptions options;
+  bool quiet = false;
+};
+
+struct PipelineArgs {
+  std::string config;
+  std::vector<std::string> truth;
+  double noise_N = 0.0;
+  int seeds = 3;
+  fit::PipelineBudgets budgets;
+  std::string out_dir;
+  int threads = 0;
+  bool quiet = false;
+};
+
+void log_line(const std::string& line) { std::cerr << "study: " << line << "\n"; }
+
+int run_fidelity(FidelityArgs& a) {
+  for (const std::string& s : a.sets) a.options.overrides.push_back(io::SceneOverride::parse(s));
+  if (!(a.options.tolerance > 0)) throw InputError("command line", "--tolerance", "expected a fraction > 0");
+  const std::string dir = a.out_dir.empty()
+                              ? (std::filesystem::path("out") / ("study_" + std::filesystem::path(a.scene).stem().string())).string()
+                              : a.out_dir;
+  install_stop_handlers();
+  a.options.stop = &stop_requested();
+  if (!a.quiet) {
+    a.options.log = log_line;
+    a.options.progress = [](std::uint64_t step, std::uint64_t total, double t, double wall) {
+      print_progress("study", step, total, t, wall);
+    };
+  }
+  const fit::FidelityStudy study = fit::run_fidelity_study(a.scene, a.options);
+  fit::write_fidelity_report(dir, study);
+  std::cout << fit::fidelity_markdown(study) << "\nreport: " << (std::filesystem::path(dir) / "study.md").string() << "\n";
+  return study.complete ? 0 : 130;
+}
+
+std::map<std::string, double> parse_truth(const std::vector<std::string>& items) {
+  std::map<std::string, double> truth;
+  for (const std::string& t : items) {
+    const std::size_t eq = t.find('=');
+    if (eq == std::string::npos || eq == 0) throw InputError("command line", "--truth " + t, "expected name=number");
+    try {
+      truth[t.substr(0, eq)] = std::stod(t.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw InputError("command line", "--truth " + t, "expected name=number");
+    }
+  }
+  return truth;
+}
+
+int run_pipelines(const PipelineArgs& a) {
+  const fit::FitConfig config = fit::read_fit_config(a.config);
+  if (a.seeds < 1) throw InputError("command line", "--seeds", "expected at least 1 seed");
+  if (!(a.noise_N >= 0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
+  fit::RecoveryOptions options;
+  options.truth = parse_truth(a.truth);
+  options.noise_N = a.noise_N;
+  options.seeds = a.seeds;
+  options.threads = a.threads;
+  const std::string dir = a.out_dir.empty() ? (std::filesystem::path(config.dir) / "study_pipelines").string() : a.out_dir;
+  options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
+  install_stop_handlers();
+  options.stop = &stop_requested();
+  if (!a.quiet) options.log = log_line;
+  const fit::PipelineStudy study = fit::run_pipeline_study(config, fit::default_pipelines(config, a.budgets), options);
+  fit::write_pipeline_report(dir, study);
+  std::cout << fit::pipelines_markdown(study) << "\nreport: " << (std::filesystem::path(dir) / "pipelines.md").string() << "\n";
+  if (!study.complete) return stop_requested().load() ? 130 : 4;
+  return 0;
+}
+
+CLI::App* add_fidelity(CLI::App* study, FidelityArgs& a) {
+  CLI::App* sub = study->add_subcommand("fidelity", "Error of the apparent-force curve against run time, one fidelity knob at a time");
+  sub->add_option("scene", a.scene, "Scene file (with a tip and a protocol)")->required();
+  sub->add_option("--set", a.sets, "Override a scene value first: dotted.key=value (repeatable), e.g. to shorten it");
+  sub->add_option("-o,--out", a.out_dir, "Folder of study.csv, study.md and study.png (default: out/study_<scene name>)");
+  sub->add_option("--dt-fractions", a.options.dt_fractions, "Time steps as fractions of the stability limit")->delimiter(',');
+  sub->add_flag("!--no-scene-dt", a.options.include_scene_dt, "Do not add the scene's own time step to the dt sweep");
+  sub->add_option("--speed-factors", a.options.speed_factors, "Tip speeds as factors of the scene's")->delimiter(',');
+  sub->add_option("--cutoffs", a.options.cutoff_multiples, "Cut-off gaps in units of the particle radius")->delimiter(',');
+  sub->add_option("--filter-steps", a.options.filter_every_steps, "cantilever.filter_every_steps values")->delimiter(',');
+  sub->add_option("--tolerance", a.options.tolerance, "Recommendation: max error below this fraction of the peak force");
+  sub->add_option("--timing-tolerance", a.options.timing_tolerance, "Recommendation: CPU times within this fraction count as equal");
+  sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");
+  return sub;
+}
+
+CLI::App* add_pipelines(CLI::App* study, PipelineArgs& a) {
+  CLI::App* sub = study->add_subcommand("pipelines", "Synthetic recovery of a fit with each optimiser pipeline");
+  sub->add_option("config", a.config, "Fit configuration")->required();
+  sub->add_option("--truth", a.truth, "True value of a fitted parameter: name=value (repeatable; default: the scene's)");
+  sub->add_option("--noise", a.noise_N, "Standard deviation of the Gaussian noise, N");
+  sub->add_option("--seeds", a.seeds, "Noise seeds (fits) per pipeline");
+  sub->add_option("--global-evals", a.budgets.global_evaluations, "Budget of a global (GN_*) stage, forward runs");
+  sub->add_option("--local-evals", a.budgets.local_evaluations, "Budget of a local NLopt (LN_*) stage, forward runs");
+  sub->add_option("--ceres-iterations", a.budgets.ceres_iterations, "Iterations of a ceres stage");
+  sub->add_option("--ceres-evals", a.budgets.ceres_evaluations, "Budget of a ceres stage, forward runs");
+  sub->add_option("--relative-step", a.budgets.relative_step, "ceres difference step (default: the configuration's, else 0.01)");
+  sub->add_option("-o,--out", a.out_dir, "Folder of pipelines.csv, .md and .png (default: <config folder>/study_pipelines)");
+  sub->add_option("-j,--threads", a.threads, "Parallel forward runs");
+  sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");
+  return sub;
+}
+
+}  // namespace
+
+Command add_study(CLI::App& app) {
+  auto fidelity = std::make_shared<FidelityArgs>();
+  auto pipelines = std::make_shared<PipelineArgs>();
+  CLI::App* study = app.add_subcommand("study", "Error against run time: fidelity knobs of a scene, or optimiser pipelines of a fit");
+  study->require_subcommand(1);
+  CLI::App* f = add_fidelity(study, *fidelity);
+  CLI::App* p = add_pipelines(study, *pipelines);
+  return [study, f, p, fidelity, pipelines]() {
+    if (!study->parsed()) return -1;
+    return f->parsed() ? run_fidelity(*fidelity) : p->parsed() ? run_pipelines(*pipelines) : -1;
+  };
+}
+
+}  // namespace sootfit::cli

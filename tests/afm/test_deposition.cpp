@@ -1,0 +1,261 @@
+// Deposition of a free aggregate onto the substrate (afm/deposition.hpp) and
+// `sootfit deposit` end to end. The physics is that of the deposition
+// benchmark scene (set A, all touching pairs necked, Hamaker, substrate); the
+// aggregates are small generated ones (N = 20-24), so that the one run to rest
+// (about 6.4e5 steps of 24 particles) takes a second or two. The CLI runs
+// stop at a short time limit: determinism does not need a settled aggregate.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "sootfit/afm/deposition.hpp"
+#include "sootfit/core/errors.hpp"
+#include "sootfit/dem/aggregate_generator.hpp"
+#include "sootfit/io/aggregate_io.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using sootfit::dem::Vec3;
+
+const std::string kExe = SOOTFIT_EXE;
+const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/bench_deposition_N150.json";
+constexpr double kR = 1.4e-8;  // the scene's particle radius
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+class Deposition : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::path(::testing::TempDir()) / ("sootfit_deposition_" + std::to_string(::getpid()) + "_" + test);
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+
+  RunResult run(const std::string& args) const {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string command = quoted(kExe) + " " + args + " >" + quoted(out.string()) + " 2>" + quoted(err.string());
+    const int status = std::system(command.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+
+  // The benchmark scene's physics with a generated aggregate, read the way
+  // `sootfit deposit -n` reads it (so that the reader builds its necks).
+  sootfit::afm::Scene scene_with_generated(int n, std::uint64_t seed) const {
+    sootfit::dem::AggregateTarget target{n};
+    target.radius_m = kR;
+    target.seed = seed;
+    const auto aggregate = sootfit::dem::generate_aggregate(target);
+    const fs::path file = dir_ / "generated.xyz";
+    sootfit::io::write_aggregate(file.string(), {aggregate.positions_m}, sootfit::io::AggregateFormat::Xyz, 1.0);
+    return sootfit::io::read_scene(
+        kScene, {{"aggregate.file", file.string()}, {"aggregate.format", "xyz"}, {"aggregate.length_unit_m", 1.0}});
+  }
+
+  fs::path dir_;
+};
+
+double max_pair_distance_change(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j)
+      worst = std::max(worst, std::abs((a[i] - a[j]).norm() - (b[i] - b[j]).norm()));
+  return worst;
+}
+
+TEST_F(Deposition, RotationsAndRigidPlacement) {
+  const Eigen::Quaterniond q1 = sootfit::afm::random_rotation(7), q1b = sootfit::afm::random_rotation(7);
+  const Eigen::Quaterniond q2 = sootfit::afm::random_rotation(8);
+  EXPECT_NEAR(q1.norm(), 1.0, 1e-15);
+  EXPECT_EQ(q1.coeffs(), q1b.coeffs());
+  EXPECT_GT((q1.coeffs() - q2.coeffs()).norm(), 1e-3);
+  EXPECT_TRUE(sootfit::afm::rotation_from_vector(Vec3::Zero()).coeffs() == Eigen::Quaterniond::Identity().coeffs());
+  const Vec3 quarter(0.0, 0.0, std::acos(0.0));  // 90 degrees about z
+  EXPECT_NEAR((sootfit::afm::rotation_from_vector(quarter) * Vec3::UnitX() - Vec3::UnitY()).norm(), 0.0, 1e-15);
+
+  sootfit::dem::AggregateTarget target{20};
+  target.radius_m = kR;
+  const std::vector<Vec3> x = sootfit::dem::generate_aggregate(target).positions_m;
+  const std::vector<Vec3> placed = sootfit::afm::place_rigidly(x, q1, 1.1 * kR);
+  EXPECT_LT(max_pair_distance_change(x, placed), 1e-22);  // rigid: distances kept to rounding
+  Vec3 mean = Vec3::Zero();
+  double z_min = placed.front().z();
+  for (const Vec3& p : placed) {
+    mean += p;
+    z_min = std::min(z_min, p.z());
+  }
+  mean /= static_cast<double>(placed.size());
+  EXPECT_NEAR(mean.x(), 0.0, 1e-22);
+  EXPECT_NEAR(mean.y(), 0.0, 1e-22);
+  EXPECT_DOUBLE_EQ(z_min, 1.1 * kR);
+}
+
+// The main test: a small aggregate falls, lands and settles. Tolerances:
+// the lowest centre sits at z = R within 0.5 nm (the overlap under the Hamaker
+// load is about F/k = 1e-10 N / 1e4 N/m = 1e-14 m, far below); no neck breaks
+// (set A necks have no E_crit); and 1e4 further steps move no particle by
+// more than 0.1 nm.
+TEST_F(Deposition, RestsOnTheSubstrateKeepsItsNecksAndStaysPut) {
+  const sootfit::afm::Scene scene = scene_with_generated(24, 2);
+  sootfit::afm::DepositionOptions options;  // defaults: 1 m/s, rotation seed 1
+  const sootfit::afm::DepositionResult r = sootfit::afm::deposit(scene, options);
+
+  ASSERT_TRUE(r.came_to_rest) << "after " << r.steps << " steps, kinetic energy per particle "
+                              << r.final_ke_per_particle_J << " J";
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_LT(r.final_ke_per_particle_J, options.ke_per_particle_J);
+  // The start: a rigid motion of the scene's aggregate, lowest centre at 1.1 R.
+  EXPECT_LT(max_pair_distance_change(scene.dem.positions_m, r.start_positions_m), 1e-22);
+  double z0 = r.start_positions_m.front().z();
+  for (const Vec3& p : r.start_positions_m) z0 = std::min(z0, p.z());
+  EXPECT_NEAR(z0, 1.1 * kR, 1e-20);
+
+  EXPECT_NEAR(r.resting.lowest_center_z_m, kR, 0.5e-9);
+  EXPECT_GE(r.resting.touching, 1);
+  for (const Vec3& p : r.positions_m) EXPECT_GT(p.z(), kR - 0.5e-9);
+  EXPECT_EQ(r.initial_necks.size(), static_cast<std::size_t>(scene.neck_summary.kept));
+  EXPECT_EQ(r.initial_necks.size(), 23u);  // a connected aggregate: a spanning tree
+  EXPECT_EQ(r.intact_necks, r.initial_necks);
+
+  const std::vector<Vec3> at_rest = r.simulation->state().x;
+  r.simulation->run(10000);
+  double moved = 0.0;
+  for (std::size_t i = 0; i < at_rest.size(); ++i)
+    moved = std::max(moved, (r.simulation->state().x[i] - at_rest[i]).norm());
+  EXPECT_LT(moved, 1e-10);
+}
+
+TEST_F(Deposition, RejectsBadOptionsAndScenesWithoutSubstrate) {
+  sootfit::afm::Scene scene = scene_with_generated(20, 1);
+  sootfit::afm::DepositionOptions options;
+  options.speed_m_s = -1.0;
+  EXPECT_THROW(sootfit::afm::deposit(scene, options), sootfit::InputError);
+  options.speed_m_s = 1.0;
+  options.max_time_s = 0.0;
+  EXPECT_THROW(sootfit::afm::deposit(scene, options), sootfit::InputError);
+  options.max_time_s = 1e-9;
+  scene.dem.substrate.reset();
+  EXPECT_THROW(sootfit::afm::deposit(scene, options), sootfit::InputError);
+}
+
+TEST_F(Deposition, SameSeedSameBytes) {
+  const auto deposit = [&](const std::string& name, const std::string& extra) {
+    return run("deposit " + quoted(kScene) + " -q -n 20 --seed 3 --max-time-s 3e-9 -o " +
+               quoted((dir_ / (name + ".vtk")).string()) + " --necks-out " +
+               quoted((dir_ / (name + "_necks.csv")).string()) + " " + extra);
+  };
+  const RunResult a = deposit("a", "--rotation-seed 5");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const RunResult b = deposit("b", "--rotation-seed 5");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const RunResult c = deposit("c", "--rotation-seed 6");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_EQ(slurp(dir_ / "a.vtk"), slurp(dir_ / "b.vtk"));
+  EXPECT_EQ(slurp(dir_ / "a_necks.csv"), slurp(dir_ / "b_necks.csv"));
+  EXPECT_NE(slurp(dir_ / "a.vtk"), slurp(dir_ / "c.vtk"));
+  EXPECT_NE(a.err.find("did not come to rest"), std::string::npos) << a.err;  // 3 ns is too short
+
+  // The summary describes the file as it reads back.
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "a.summary.json"));
+  EXPECT_FALSE(summary["came_to_rest"].get<bool>());
+  EXPECT_EQ(summary["steps"].get<int>(), 60000);
+  EXPECT_EQ(summary["particles"].get<int>(), 20);
+  EXPECT_EQ(summary["necks_initial"].get<int>(), 19);
+  EXPECT_EQ(summary["necks_intact"].get<int>(), 19);
+  const auto back = sootfit::io::read_aggregate((dir_ / "a.vtk").string(), sootfit::io::AggregateFormat::Vtk, kR);
+  double z_min = back.positions_m.front().z(), z_max = z_min;
+  for (const Vec3& p : back.positions_m) {
+    z_min = std::min(z_min, p.z());
+    z_max = std::max(z_max, p.z());
+  }
+  EXPECT_EQ(summary["lowest_center_z_m"].get<double>(), z_min);
+  EXPECT_EQ(summary["highest_center_z_m"].get<double>(), z_max);
+  const std::string necks = slurp(dir_ / "a_necks.csv");
+  EXPECT_EQ(necks.substr(0, necks.find('\n')), "particle_i,particle_j");
+  EXPECT_EQ(std::count(necks.begin(), necks.end(), '\n'), 20);  // header and 19 necks
+}
+
+TEST_F(Deposition, DepositsAGivenAggregateFile) {
+  sootfit::dem::AggregateTarget target{20};
+  target.radius_m = kR;
+  target.seed = 4;
+  const fs::path file = dir_ / "free.txt";
+  sootfit::io::write_aggregate(file.string(), {sootfit::dem::generate_aggregate(target).positions_m},
+                               sootfit::io::AggregateFormat::Mackowski, kR);
+  const fs::path out = dir_ / "deposited.txt";
+  const RunResult r = run("deposit " + quoted(kScene) + " -q --aggregate " + quoted(file.string()) +
+                          " --rotation 0,0,0 --max-time-s 1e-9 -o " + quoted(out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "deposited.summary.json"));
+  EXPECT_EQ(summary["aggregate"]["from"], "file");
+  EXPECT_EQ(summary["necks_initial"].get<int>(), 19);
+  const auto back = sootfit::io::read_aggregate(out.string(), sootfit::io::AggregateFormat::Mackowski, kR);
+  EXPECT_EQ(back.positions_m.size(), 20u);
+}
+
+TEST_F(Deposition, BadInputExitsWithCode2) {
+  // A scene without a substrate.
+  nlohmann::json scene = nlohmann::json::parse(slurp(kScene));
+  scene.erase("substrate");
+  scene["hamaker"].erase("substrate");
+  const fs::path no_substrate = dir_ / "no_substrate.json";
+  std::ofstream(no_substrate) << scene.dump(2);
+  const std::string out = " -o " + quoted((dir_ / "x.vtk").string());
+
+  RunResult r = run("deposit " + quoted(no_substrate.string()) + " -q -n 20" + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("substrate"), std::string::npos) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q -n 20 --speed=-1" + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--speed"), std::string::npos) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q -n 20 --speed -1" + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q -n 20 --aggregate " + quoted((dir_ / "x.txt").string()) + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q --aggregate " + quoted((dir_ / "missing.txt").string()) + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q -n 20 --rotation 1,2" + out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run("deposit " + quoted(kScene) + " -q -n 20 -o " + quoted((dir_ / "x.unknown").string()));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "x.vtk"));
+}
+
+}  // namespace
