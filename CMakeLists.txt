@@ -61,6 +61,8 @@ target_compile_definitions(sootfit PRIVATE SOOTFIT_VERSION="${PROJECT_VERSION}")
 enable_testing()
 include(GoogleTest)
 file(GLOB_RECURSE SOOTFIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+# tests/fuzz holds the libFuzzer harnesses, a project of its own (tools/fuzz.sh).
+list(FILTER SOOTFIT_TEST_SOURCES EXCLUDE REGEX "/tests/fuzz/")
 add_executable(sootfit_tests ${SOOTFIT_TEST_SOURCES})
 target_link_libraries(sootfit_tests PRIVATE sootfit_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(sootfit_tests PRIVATE
