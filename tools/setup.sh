@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs every Debian package sootfit needs to build, test and plot.
+# Installs every Debian package sootfit needs to build, test, fuzz and plot.
 # Idempotent: when everything is present it only checks (a second or two).
 set -euo pipefail
 
@@ -9,6 +9,7 @@ packages=(
   libhdf5-dev libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
   gnuplot-nox python3
+  clang-14 libclang-rt-14-dev llvm-14   # tools/fuzz.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
 )
 
 missing=()

@@ -2,7 +2,7 @@
 // `sootfit deposit` end to end. The physics is that of the deposition
 // benchmark scene (set A, all touching pairs necked, Hamaker, substrate); the
 // aggregates are small generated ones (N = 20-24), so that the one run to rest
-// (about 6.4e5 steps of 24 particles) takes a second or two. The CLI runs
+// (8.3e5 steps of 24 particles, 41 ns) takes a second or two. The CLI runs
 // stop at a short time limit: determinism does not need a settled aggregate.
 #include <sys/wait.h>
 #include <unistd.h>

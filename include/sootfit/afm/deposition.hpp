@@ -4,9 +4,10 @@
 // centred in x-y, lifted so that its lowest sphere is a small gap above the
 // substrate, and dropped at a constant initial speed. It then moves under the
 // scene's own physics (particle contact, necks, Hamaker, substrate) until it
-// rests: the kinetic energy per particle (translation and rotation) has stayed
-// below a threshold, with at least one particle on the substrate, for a given
-// number of consecutive steps. A time limit ends runs that do not settle.
+// rests: for a given number of consecutive steps the kinetic energy per
+// particle (translation and rotation) stayed below a threshold, a particle
+// touched the substrate and no particle moved farther than a small distance
+// (see DepositionOptions). A time limit ends runs that do not settle.
 //
 // The scene's necks were built by the scene reader from the touching pairs of
 // its aggregate; the rotation and the translation are rigid, so they stay

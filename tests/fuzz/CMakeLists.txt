@@ -1,0 +1,60 @@
+# libFuzzer harnesses for the readers of outside input (src/io/, the fit
+# configuration). A separate small project, built with clang by tools/fuzz.sh:
+#
+#   cmake -S tests/fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++
+#
+# The library sources the readers need are compiled again here, with the
+# coverage instrumentation and the sanitizers.
+cmake_minimum_required(VERSION 3.25)
+project(sootfit_fuzz LANGUAGES C CXX)
+
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzz harnesses need clang (libFuzzer): configure with "
+                      "-DCMAKE_CXX_COMPILER=clang++ (Debian packages clang-14 and libclang-rt-14-dev)")
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+# -O1 -g: fast enough to fuzz, and line numbers in the sanitizer reports.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+
+get_filename_component(SOOTFIT_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+
+set(SOOTFIT_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                            -fno-omit-frame-pointer)
+add_compile_options(-fno-math-errno)
+
+# The readers and what they call: the link closure of the four harnesses (the
+# rest of the library is not compiled here, to keep the build short). A reader
+# that comes to call code in another file gives an undefined reference when
+# the harnesses link: add that file here.
+set(SOOTFIT_FUZZ_LIB_SOURCES
+  src/io/aggregate_io.cpp src/io/json_object.cpp src/io/measured_curve.cpp
+  src/io/scene_blocks.cpp src/io/scene_reader.cpp
+  src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
+  src/afm/protocol.cpp src/afm/tip.cpp
+  src/fit/features.cpp src/fit/fit_config.cpp)
+list(TRANSFORM SOOTFIT_FUZZ_LIB_SOURCES PREPEND ${SOOTFIT_ROOT}/)
+
+add_library(sootfit_fuzz_lib STATIC ${SOOTFIT_FUZZ_LIB_SOURCES})
+target_include_directories(sootfit_fuzz_lib PUBLIC ${SOOTFIT_ROOT}/include)
+target_compile_options(sootfit_fuzz_lib PUBLIC ${SOOTFIT_FUZZ_SANITIZERS} PRIVATE -fsanitize=fuzzer-no-link)
+target_link_libraries(sootfit_fuzz_lib PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The heavy headers once, not in every file: a third off the build time.
+target_precompile_headers(sootfit_fuzz_lib PRIVATE <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>
+                          <filesystem> <map> <sstream> <string> <vector>)
+
+foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config)
+  add_executable(${harness} ${harness}.cpp)
+  target_compile_definitions(${harness} PRIVATE SOOTFIT_FUZZ_HARNESS SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
+  target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${harness} PRIVATE -fsanitize=fuzzer ${SOOTFIT_FUZZ_SANITIZERS})
+  target_link_libraries(${harness} PRIVATE sootfit_fuzz_lib)
+endforeach()

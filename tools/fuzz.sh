@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses of the input readers (tests/fuzz/, with clang,
+# AddressSanitizer and UndefinedBehaviorSanitizer) into build-fuzz/ and runs
+# each one for a while.
+#
+# Usage: tools/fuzz.sh [SECONDS] [HARNESS...]
+#   SECONDS   fuzzing time per harness (default 180); `tools/fuzz.sh 5` is the
+#             smoke run CI does.
+#   HARNESS   fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config
+#             (default: all four, one after the other).
+#
+# The corpus of each harness is kept in build-fuzz/corpus/<harness>/ (seeded
+# from tests/fuzz/corpus/<harness>/, and growing from one run to the next);
+# inputs that crash, leak, hang or trip a sanitizer are written to
+# build-fuzz/crashes/ and the log of each run to build-fuzz/logs/<harness>.log.
+# Prints the number of executions per harness and exits non-zero on any crash,
+# leak, time-out or sanitizer report.
+#
+# A crash input reproduces with `build-fuzz/<harness> build-fuzz/crashes/<file>`;
+# a found bug becomes a case in tests/io/test_fuzz_regressions.cpp with its input
+# in tests/fuzz/regressions/<harness>/.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seconds=${1:-180}
+shift || true
+all=(fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config)
+harnesses=("$@")
+[ ${#harnesses[@]} -gt 0 ] || harnesses=("${all[@]}")
+case $seconds in '' | *[!0-9]*) echo "fuzz: SECONDS must be a whole number, got '$seconds'" >&2; exit 2 ;; esac
+
+bash "$root/tools/setup.sh"
+build_dir=${SOOTFIT_FUZZ_BUILD_DIR:-$root/build-fuzz}
+cc=clang-14 cxx=clang++-14
+command -v "$cxx" >/dev/null || { cc=clang; cxx=clang++; }
+
+start=$SECONDS
+cmake -S "$root/tests/fuzz" -B "$build_dir" -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
+cmake --build "$build_dir" -j"$(nproc)" -- --no-print-directory >/dev/null
+echo "fuzz: harnesses built in $((SECONDS - start)) s" >&2
+
+mkdir -p "$build_dir/crashes" "$build_dir/logs"
+# Sanitizer reports stop the run (libFuzzer then saves the input) and carry a stack.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:symbolize=1}
+
+failed=()
+for h in "${harnesses[@]}"; do
+  binary="$build_dir/$h"
+  [ -x "$binary" ] || { echo "fuzz: no harness '$h' (known: ${all[*]})" >&2; exit 2; }
+  corpus="$build_dir/corpus/$h"
+  mkdir -p "$corpus"
+  # Seeds not yet in the corpus (libFuzzer names its own finds by their hash).
+  cp -n "$root/tests/fuzz/corpus/$h"/* "$corpus/" 2>/dev/null || true
+  log="$build_dir/logs/$h.log"
+  status=0
+  "$binary" -max_total_time="$seconds" -print_final_stats=1 -timeout=30 -rss_limit_mb=2048 \
+    -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
+  execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9]*\).*/\1/p' "$log" | tail -1)
+  files=$(find "$corpus" -type f | wc -l)
+  report=$(grep -E -m1 "ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer)|runtime error:|==[0-9]+== ?ERROR|terminate called|uncaught exception" "$log" || true)
+  if [ "$status" -ne 0 ] || [ -n "$report" ] || [ -z "$execs" ]; then
+    failed+=("$h")
+    echo "fuzz: $h: FAILED (exit $status) after ${execs:-?} executions: ${report:-see the log}" >&2
+    echo "fuzz:   log $log" >&2
+    grep -E "^(artifact_prefix|Test unit written to)" "$log" | sed 's/^/fuzz:   /' >&2 || true
+  else
+    echo "fuzz: $h: $execs executions in $seconds s, corpus $files files, no finding" >&2
+  fi
+done
+echo "fuzz: done in $((SECONDS - start)) s" >&2
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "fuzz: findings in ${failed[*]}: inputs in $build_dir/crashes/" >&2
+  exit 1
+fi
