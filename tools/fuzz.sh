@@ -16,6 +16,10 @@
 # Prints the number of executions per harness and exits non-zero on any crash,
 # leak, time-out or sanitizer report.
 #
+# SOOTFIT_FUZZ_KEEP_GOING=1 fuzzes on after a finding (libFuzzer's fork mode with
+# -ignore_crashes/-ignore_timeouts/-ignore_ooms), to collect several bugs in one
+# long campaign; every finding is still saved and still fails the run.
+#
 # A crash input reproduces with `build-fuzz/<harness> build-fuzz/crashes/<file>`;
 # a found bug becomes a case in tests/io/test_fuzz_regressions.cpp with its input
 # in tests/fuzz/regressions/<harness>/.
@@ -43,6 +47,11 @@ mkdir -p "$build_dir/crashes" "$build_dir/logs"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:symbolize=1}
 
+keep_going=()
+if [ "${SOOTFIT_FUZZ_KEEP_GOING:-0}" = 1 ]; then
+  keep_going=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+fi
+
 failed=()
 for h in "${harnesses[@]}"; do
   binary="$build_dir/$h"
@@ -53,16 +62,22 @@ for h in "${harnesses[@]}"; do
   cp -n "$root/tests/fuzz/corpus/$h"/* "$corpus/" 2>/dev/null || true
   log="$build_dir/logs/$h.log"
   status=0
+  artifacts_before=$(find "$build_dir/crashes" -name "$h-*" | wc -l)
   "$binary" -max_total_time="$seconds" -print_final_stats=1 -timeout=30 -rss_limit_mb=2048 \
-    -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
-  execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9]*\).*/\1/p' "$log" | tail -1)
+    "${keep_going[@]}" -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
+  artifacts=$(( $(find "$build_dir/crashes" -name "$h-*" | wc -l) - artifacts_before ))
+  if [ ${#keep_going[@]} -eq 0 ]; then
+    execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9]*\).*/\1/p' "$log" | tail -1)
+  else  # fork mode prints no final stats: its last status line `#N: cov: ...`
+    execs=$(sed -n 's/^#\([0-9]*\): cov:.*/\1/p' "$log" | tail -1)
+  fi
   files=$(find "$corpus" -type f | wc -l)
   report=$(grep -E -m1 "ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer)|runtime error:|==[0-9]+== ?ERROR|terminate called|uncaught exception" "$log" || true)
-  if [ "$status" -ne 0 ] || [ -n "$report" ] || [ -z "$execs" ]; then
+  if [ "$status" -ne 0 ] || [ "$artifacts" -gt 0 ] || [ -n "$report" ] || [ -z "$execs" ]; then
     failed+=("$h")
-    echo "fuzz: $h: FAILED (exit $status) after ${execs:-?} executions: ${report:-see the log}" >&2
+    echo "fuzz: $h: FAILED (exit $status, $artifacts new inputs in crashes/) after ${execs:-?} executions: ${report:-see the log}" >&2
     echo "fuzz:   log $log" >&2
-    grep -E "^(artifact_prefix|Test unit written to)" "$log" | sed 's/^/fuzz:   /' >&2 || true
+    grep -E "Test unit written to|^CRASH_|written to .*crashes" "$log" | sed 's/^/fuzz:   /' >&2 || true
   else
     echo "fuzz: $h: $execs executions in $seconds s, corpus $files files, no finding" >&2
   fi

@@ -36,7 +36,8 @@ std::string resolve(const std::string& base_file, const std::string& relative) {
 CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
   CurveSpec s;
   s.file = resolve(config.path, c.string("file"));
-  if (!std::filesystem::is_regular_file(s.file)) throw c.error("file", "no such curve file: " + s.file);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(s.file, ec)) throw c.error("file", "no such curve file: " + s.file);
   s.axis_column = c.string_or("axis_column", "");
   s.force_column = c.string_or("force_column", "");
   s.segment = c.string_or("segment", "");

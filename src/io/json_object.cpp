@@ -121,6 +121,8 @@ json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& sourc
     const int line = 1 + static_cast<int>(std::count(source->text.begin(),
                                                      source->text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
     throw InputError(path, "line " + std::to_string(line), std::string("not valid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // e.g. a number beyond the range of a double
+    throw InputError(path, "", std::string("not valid JSON: ") + e.what());
   }
 }
 

@@ -40,10 +40,10 @@ dem::ContactParams read_contact(const JsonObject& block, bool friction) {
 
 dem::HamakerLaw read_hamaker(const JsonObject& hamaker, const std::string& kind) {
   dem::HamakerLaw law;
-  law.cutoff_gap_m = hamaker.number("cutoff_gap_m", Range::positive());
+  law.cutoff_gap_m = hamaker.number("cutoff_gap_m", Range{0.0, 1e-3, true, false});
   const JsonObject o = hamaker.object(kind);
   law.A_J = o.number("A_J", Range::non_negative());
-  law.h0_m = o.number("h0_m", Range::positive());
+  law.h0_m = o.number("h0_m", Range{0.0, 1e-3, true, false});
   o.finish();
   return law;
 }
@@ -71,7 +71,7 @@ dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, d
     s.finish();
   }
 
-  const double d_crit = block.number_or("d_crit_m", 1e-9, Range::positive());
+  const double d_crit = block.number_or("d_crit_m", 1e-9, Range{0.0, 1e-3, true, false});
   const dem::NeckGraph graph = dem::build_neck_graph(x, radius_m, d_crit);
   summary.in_forest = static_cast<int>(graph.pairs.size());
   summary.dropped_loop_closing = graph.dropped_loop_closing;

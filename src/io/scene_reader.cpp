@@ -96,7 +96,13 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
     mean /= static_cast<double>(x.size());
     for (Vec3& p : x) p.head<2>() -= mean.head<2>();
   }
-  if (const auto lowest = a.optional_number("lowest_center_z_m", Range::any())) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!(x[i].cwiseAbs().maxCoeff() <= 1.0)) {
+      throw a.error("file", "particle " + std::to_string(i) + " of " + resolved.string() +
+                                " lies more than 1 m from the origin: check length_unit_m");
+    }
+  }
+  if (const auto lowest = a.optional_number("lowest_center_z_m", Range{-1.0, 1.0})) {
     double z_min = x.front().z();
     for (const Vec3& p : x) z_min = std::min(z_min, p.z());
     for (Vec3& p : x) p.z() += *lowest - z_min;
@@ -219,7 +225,8 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   scene.seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, 0, INT64_MAX));
 
   const JsonObject particles = root.object("particles");
-  scene.dem.particles.radius_m = particles.number("radius_m", Range::positive());
+  // Lengths are bounded far beyond any aggregate, so that sums stay finite.
+  scene.dem.particles.radius_m = particles.number("radius_m", Range{0.0, 1e-3, true, false});
   scene.dem.particles.density_kg_m3 = particles.number("density_kg_m3", Range::positive());
   particles.finish();
   const double R = scene.dem.particles.radius_m;

@@ -58,3 +58,21 @@ foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config)
   target_link_options(${harness} PRIVATE -fsanitize=fuzzer ${SOOTFIT_FUZZ_SANITIZERS})
   target_link_libraries(${harness} PRIVATE sootfit_fuzz_lib)
 endforeach()
+
+# The readers' own tests under the same sanitizers, against the same sources
+# (tools/sanitize.sh --readers, the quick sanitizer run CI does: a full
+# -DSOOTFIT_SANITIZE=ON build of the project takes too long for CI).
+option(SOOTFIT_FUZZ_READER_TESTS "Also build the reader tests (tests/io) under ASan/UBSan" ON)
+if(SOOTFIT_FUZZ_READER_TESTS)
+  find_package(GTest REQUIRED)
+  add_executable(sootfit_reader_tests
+    ${SOOTFIT_ROOT}/tests/io/test_aggregate_io.cpp ${SOOTFIT_ROOT}/tests/io/test_measured_curve.cpp
+    ${SOOTFIT_ROOT}/tests/io/test_scene_reader.cpp ${SOOTFIT_ROOT}/tests/io/test_fuzz_regressions.cpp)
+  target_compile_definitions(sootfit_reader_tests PRIVATE
+    SOOTFIT_SHARED_DATA_DIR="${SOOTFIT_ROOT}/../shared/data" SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
+  target_link_options(sootfit_reader_tests PRIVATE ${SOOTFIT_FUZZ_SANITIZERS})
+  target_link_libraries(sootfit_reader_tests PRIVATE sootfit_fuzz_lib GTest::gtest GTest::gtest_main)
+  enable_testing()
+  include(GoogleTest)
+  gtest_discover_tests(sootfit_reader_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

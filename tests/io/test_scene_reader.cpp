@@ -427,7 +427,7 @@ TEST_F(SceneReader, RadiusZero) {
   s["particles"]["radius_m"] = 0.0;
   const std::string m = error_of(s);
   expect_names(m, "particles.radius_m", line_containing(text_, "\"radius_m\": 0.0"));
-  EXPECT_TRUE(contains(m, "expected a finite number > 0, found 0")) << m;
+  EXPECT_TRUE(contains(m, "expected a finite number in (0, 0.001], found 0")) << m;
 }
 
 TEST_F(SceneReader, KeepFractionAboveOne) {
