@@ -27,7 +27,7 @@ SceneOverride SceneOverride::parse(const std::string& assignment) {
   const std::string text = assignment.substr(eq + 1);
   try {
     o.value = json::parse(text);
-  } catch (const json::parse_error&) {
+  } catch (const json::exception&) {
     o.value = text;
   }
   return o;
@@ -288,7 +288,12 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   } else {
     const double duration = scene.protocol ? time.number_or("duration_s", scene.protocol->duration_s(), Range::positive())
                                            : time.number("duration_s", Range::positive());
-    scene.steps = static_cast<std::uint64_t>(std::ceil(duration / dt));
+    const double steps = std::ceil(duration / dt);
+    if (!(steps >= 0.0 && steps <= 1e15)) {
+      throw time.error("duration_s", "the run would need " + std::to_string(steps) + " steps of " + std::to_string(dt) +
+                                         " s; at most 1e15 are accepted");
+    }
+    scene.steps = static_cast<std::uint64_t>(steps);
   }
   time.finish();
 
