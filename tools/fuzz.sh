@@ -39,7 +39,7 @@ command -v "$cxx" >/dev/null || { cc=clang; cxx=clang++; }
 
 start=$SECONDS
 cmake -S "$root/tests/fuzz" -B "$build_dir" -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
-cmake --build "$build_dir" -j"$(nproc)" -- --no-print-directory >/dev/null
+cmake --build "$build_dir" --target "${all[@]}" -j"$(nproc)" -- --no-print-directory >/dev/null
 echo "fuzz: harnesses built in $((SECONDS - start)) s" >&2
 
 mkdir -p "$build_dir/crashes" "$build_dir/logs"
@@ -61,10 +61,12 @@ for h in "${harnesses[@]}"; do
   # Seeds not yet in the corpus (libFuzzer names its own finds by their hash).
   cp -n "$root/tests/fuzz/corpus/$h"/* "$corpus/" 2>/dev/null || true
   log="$build_dir/logs/$h.log"
+  dict=()  # the reader's keywords, to get past its syntax sooner
+  [ -f "$root/tests/fuzz/$h.dict" ] && dict=(-dict="$root/tests/fuzz/$h.dict")
   status=0
   artifacts_before=$(find "$build_dir/crashes" -name "$h-*" | wc -l)
-  "$binary" -max_total_time="$seconds" -print_final_stats=1 -timeout=30 -rss_limit_mb=2048 \
-    "${keep_going[@]}" -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
+  "$binary" -max_total_time="$seconds" -print_final_stats=1 -timeout=30 -rss_limit_mb=2048 -print_funcs=0 \
+    "${dict[@]}" "${keep_going[@]}" -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
   artifacts=$(( $(find "$build_dir/crashes" -name "$h-*" | wc -l) - artifacts_before ))
   if [ ${#keep_going[@]} -eq 0 ]; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9]*\).*/\1/p' "$log" | tail -1)

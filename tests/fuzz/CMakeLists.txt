@@ -10,7 +10,7 @@ project(sootfit_fuzz LANGUAGES C CXX)
 
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "the fuzz harnesses need clang (libFuzzer): configure with "
-                      "-DCMAKE_CXX_COMPILER=clang++ (Debian packages clang-14 and libclang-rt-14-dev)")
+                      "-DCMAKE_CXX_COMPILER=clang++ (Debian packages clang-14, libclang-rt-14-dev and llvm-14; tools/setup.sh installs them)")
 endif()
 
 set(CMAKE_CXX_STANDARD 20)
@@ -53,7 +53,7 @@ target_precompile_headers(sootfit_fuzz_lib PRIVATE <nlohmann/json.hpp> <Eigen/Co
 
 foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config)
   add_executable(${harness} ${harness}.cpp)
-  target_compile_definitions(${harness} PRIVATE SOOTFIT_FUZZ_HARNESS SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
+  target_compile_definitions(${harness} PRIVATE SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
   target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)
   target_link_options(${harness} PRIVATE -fsanitize=fuzzer ${SOOTFIT_FUZZ_SANITIZERS})
   target_link_libraries(${harness} PRIVATE sootfit_fuzz_lib)

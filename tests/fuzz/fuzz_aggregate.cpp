@@ -3,9 +3,7 @@
 // the file; see read_aggregate_input in fuzz_support.hpp. The seeds in
 // tests/fuzz/corpus/fuzz_aggregate/ start with the letter.
 //
-// Built only by tests/fuzz/CMakeLists.txt (which defines SOOTFIT_FUZZ_HARNESS);
-// the main build globs tests/*.cpp and sees an empty file.
-#ifdef SOOTFIT_FUZZ_HARNESS
+// Built by tests/fuzz/CMakeLists.txt (tools/fuzz.sh), not by the main build.
 #include <cstddef>
 #include <cstdint>
 
@@ -19,4 +17,3 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   return 0;  // anything else thrown escapes: libFuzzer reports it as a crash
 }
-#endif

@@ -1,9 +1,7 @@
 // libFuzzer harness: the measured-curve reader (read_measured_curve).
 // The input is the CSV file; see read_measured_curve_input in fuzz_support.hpp.
 //
-// Built only by tests/fuzz/CMakeLists.txt (which defines SOOTFIT_FUZZ_HARNESS);
-// the main build globs tests/*.cpp and sees an empty file.
-#ifdef SOOTFIT_FUZZ_HARNESS
+// Built by tests/fuzz/CMakeLists.txt (tools/fuzz.sh), not by the main build.
 #include <cstddef>
 #include <cstdint>
 
@@ -17,4 +15,3 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   return 0;  // anything else thrown escapes: libFuzzer reports it as a crash
 }
-#endif

@@ -7,15 +7,15 @@
 // start-up that mirrors the repository layout around its shipped files,
 //
 //   <tmp>/main/data/scenes/*.json      (copies of the shipped scenes)
-//   <tmp>/main/data/aggregates/*.xyz   (copies of the shipped aggregates)
+//   <tmp>/main/data/aggregates/*       (copies of the shipped aggregates)
 //   <tmp>/main/data/curves/*.csv       (a small valid curve per shipped name)
 //   <tmp>/main/fits/fuzz/              (where the fit configuration is written)
 //   <tmp>/shared/data/aggregates/...   (small hand-made stand-ins for the names
 //   <tmp>/shared/data/afm/...           the shipped scenes and fits refer to)
 //
-// and the harness writes its input there, so the names in the seed corpus resolve to small
-// valid files and the fuzzer spends its time on the JSON structure. Nothing is
-// read from /work/shared: the stand-ins are written here.
+// and the harness writes its input there, so the names in the seed corpus
+// resolve to small valid files and the fuzzer spends its time on the JSON
+// structure. Nothing is read from shared/: the stand-ins are written here.
 //
 // Only sootfit::InputError is caught by the harnesses; anything else escaping a
 // reader (std::bad_alloc, std::out_of_range, filesystem_error, nlohmann

@@ -1,7 +1,8 @@
 // Inputs the fuzzers (tests/fuzz/, tools/fuzz.sh) found to break a reader, kept
 // in tests/fuzz/regressions/<harness>/, one test each: the reader must read the
 // input or reject it with an InputError, nothing else (no other exception, no
-// crash, no hang, no sanitizer report in build-sanitize/).
+// crash, no hang, no sanitizer report under tools/sanitize.sh). An input whose
+// name starts with `bad_` is not a valid file: it must be rejected.
 //
 // They go through the same functions as the harnesses (tests/fuzz/
 // fuzz_support.hpp), which write the input into a scratch copy of the
@@ -10,7 +11,8 @@
 // a time limit, so that a crash or a hang fails its own test only.
 //
 // A new finding: copy the input from build-fuzz/crashes/ into
-// tests/fuzz/regressions/<harness>/ under a name that says what it exercises.
+// tests/fuzz/regressions/<harness>/ under a name that says what it exercises
+// (`bad_...` unless the input is a valid file that must read).
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <ostream>
 #include <string>
 #include <typeinfo>
 #include <vector>
@@ -31,6 +34,7 @@
 
 #include "../fuzz/fuzz_support.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/io/scene_reader.hpp"
 
 namespace {
 
@@ -39,7 +43,7 @@ namespace fs = std::filesystem;
 using Reader = void (*)(const std::uint8_t*, std::size_t);
 
 const fs::path kRegressions = fs::path(SOOTFIT_SOURCE_DIR) / "tests/fuzz/regressions";
-constexpr unsigned kTimeLimitSeconds = 30;  // an input is read in milliseconds
+constexpr unsigned kTimeLimitSeconds = 10;  // an input is read in milliseconds
 
 Reader reader_for(const std::string& harness) {
   if (harness == "fuzz_measured_curve") return sootfit_fuzz::read_measured_curve_input;
@@ -54,10 +58,12 @@ std::vector<std::uint8_t> bytes_of(const fs::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// "" if `bytes` is read or rejected with an InputError, else what escaped.
-std::string outcome(Reader reader, const std::vector<std::uint8_t>& bytes) {
+// "" if `bytes` is read (unless `must_reject`) or rejected with an InputError,
+// else what went wrong.
+std::string outcome(Reader reader, const std::vector<std::uint8_t>& bytes, bool must_reject = false) {
   try {
     reader(bytes.data(), bytes.size());
+    if (must_reject) return "read without an InputError, but it is not a valid file";
   } catch (const sootfit::InputError&) {
   } catch (const std::exception& e) {
     return std::string("escaped ") + typeid(e).name() + ": " + e.what();
@@ -68,7 +74,7 @@ std::string outcome(Reader reader, const std::vector<std::uint8_t>& bytes) {
 }
 
 // outcome() in a child process: also "" or what went wrong, a crash or a hang included.
-std::string isolated_outcome(Reader reader, const std::vector<std::uint8_t>& bytes) {
+std::string isolated_outcome(Reader reader, const std::vector<std::uint8_t>& bytes, bool must_reject) {
   (void)sootfit_fuzz::workspace();  // laid out once, by this process, and removed at its exit
   int fds[2];
   if (::pipe(fds) != 0) return std::string("pipe: ") + std::strerror(errno);
@@ -77,7 +83,7 @@ std::string isolated_outcome(Reader reader, const std::vector<std::uint8_t>& byt
   if (pid == 0) {
     ::close(fds[0]);
     ::alarm(kTimeLimitSeconds);
-    const std::string message = outcome(reader, bytes);
+    const std::string message = outcome(reader, bytes, must_reject);
     if (!message.empty()) (void)!::write(fds[1], message.data(), message.size());
     ::_exit(message.empty() ? 0 : 3);
   }
@@ -100,6 +106,10 @@ struct Finding {
   std::string harness;
   fs::path file;
 };
+
+void PrintTo(const Finding& finding, std::ostream* out) {
+  *out << finding.harness << "/" << finding.file.filename().string();
+}
 
 std::vector<Finding> findings() {
   std::vector<Finding> out;
@@ -128,7 +138,9 @@ TEST_P(FuzzRegression, ReadOrInputError) {
   const Finding& finding = GetParam();
   const Reader reader = reader_for(finding.harness);
   ASSERT_NE(reader, nullptr) << finding.harness;
-  EXPECT_EQ(isolated_outcome(reader, bytes_of(finding.file)), "") << "input " << finding.file.string();
+  const bool must_reject = finding.file.filename().string().starts_with("bad_");
+  EXPECT_EQ(isolated_outcome(reader, bytes_of(finding.file), must_reject), "")
+      << "input " << finding.file.string();
 }
 
 INSTANTIATE_TEST_SUITE_P(Saved, FuzzRegression, ::testing::ValuesIn(findings()), test_name);
@@ -147,6 +159,22 @@ TEST(FuzzRegression, SeedCorporaReadOrInputError) {
     }
   }
   EXPECT_GT(count, 40);
+}
+
+// Found by reading the code next to the scene harness: `--set key=value` takes
+// the value as JSON when it parses and as a plain string otherwise, but a
+// number beyond the range of a double is neither a parse error nor a value:
+// nlohmann throws out_of_range (406) and it escaped SceneOverride::parse.
+TEST(FuzzRegression, SceneOverrideWithANumberBeyondDoubleRange) {
+  for (const char* assignment : {"seed=1e400", "particles.radius_m=-2e999", "time.steps=1e400000"}) {
+    SCOPED_TRACE(assignment);
+    try {
+      (void)sootfit::io::SceneOverride::parse(assignment);
+    } catch (const sootfit::InputError&) {
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "escaped " << typeid(e).name() << ": " << e.what();
+    }
+  }
 }
 
 }  // namespace
