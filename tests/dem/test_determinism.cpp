@@ -19,15 +19,16 @@ namespace {
 
 constexpr double kR = test::kRadius;
 
-// The 50-particle aggregate with a bonded neck on every edge of its neck
-// graph (set A neck, E_crit ~ Normal(4e-20, 2e-20) J so that some break),
-// set-A contact and Hamaker, a substrate under the lowest particle, and
-// random velocities up to +-5 m/s per component drawn from `seed`.
+// The shipped 50-particle fractal aggregate (data/aggregates) with a bonded
+// neck on every edge of its neck graph (set A neck, E_crit ~ Normal(4e-20,
+// 2e-20) J so that some break), set-A contact and Hamaker, a substrate under
+// the lowest particle, and random velocities up to +-5 m/s per component
+// drawn from `seed`.
 dem::SimulationSpec scene(std::uint64_t seed) {
   dem::SimulationSpec spec;
   spec.particles = test::set_a_particles();
   spec.positions_m =
-      io::read_aggregate(SOOTFIT_SHARED_DATA_DIR "/aggregates/mackowski_N50.txt", io::AggregateFormat::Mackowski, kR)
+      io::read_aggregate(SOOTFIT_SOURCE_DIR "/data/aggregates/fractal_N50_seed1.txt", io::AggregateFormat::Mackowski, kR)
           .positions_m;
   Random rng(seed);
   for (std::size_t k = 0; k < spec.positions_m.size(); ++k) {

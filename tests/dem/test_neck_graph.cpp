@@ -46,11 +46,12 @@ std::vector<PairIndex> chain_pairs(int n) {
 
 }  // namespace
 
-TEST(NeckGraph, MackowskiN150IsOneTree) {
-  // Issue test 7: an aggregate made by cluster aggregation is a tree.
+TEST(NeckGraph, FractalN150IsOneTree) {
+  // Issue test 7: an aggregate made by cluster aggregation is a tree (the
+  // shipped fractal_N150_seed1.txt, tunable PC + CC aggregation).
   // Expected: N - 1 = 149 necks and 1 component (physics.md section 4).
   const std::vector<Vec3> x =
-      io::read_aggregate(SOOTFIT_SHARED_DATA_DIR "/aggregates/mackowski_N150.txt", io::AggregateFormat::Mackowski, kR)
+      io::read_aggregate(SOOTFIT_SOURCE_DIR "/data/aggregates/fractal_N150_seed1.txt", io::AggregateFormat::Mackowski, kR)
           .positions_m;
   ASSERT_EQ(x.size(), 150u);
   const dem::NeckGraph g = dem::build_neck_graph(x, kR, kDCrit);

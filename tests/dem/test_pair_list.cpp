@@ -42,8 +42,9 @@ std::vector<Vec3> random_points(std::size_t n, double side, std::uint64_t seed) 
   return x;
 }
 
+// A shipped aggregate (data/aggregates, Mackowski format).
 std::vector<Vec3> read_mackowski(const std::string& name) {
-  return io::read_aggregate(SOOTFIT_SHARED_DATA_DIR "/aggregates/" + name, io::AggregateFormat::Mackowski, kR)
+  return io::read_aggregate(SOOTFIT_SOURCE_DIR "/data/aggregates/" + name, io::AggregateFormat::Mackowski, kR)
       .positions_m;
 }
 
@@ -103,7 +104,7 @@ TEST(PairList, AggregateForcesMatchAllPairsLoop) {
   // construction (fresh histories, hist_dt = 0) against an O(N^2) loop over
   // every pair with gap < cut-off. Expected: equal to round-off, 1e-12 of the
   // largest force (torque); the summation orders agree, so in practice bitwise.
-  std::vector<Vec3> x = read_mackowski("mackowski_N300.txt");
+  std::vector<Vec3> x = read_mackowski("fractal_N300_seed1.txt");
   ASSERT_EQ(x.size(), 300u);
   Random rng(2024);
   std::vector<Vec3> v, w;
