@@ -14,7 +14,8 @@ Experiment::Experiment(const Scene& scene) : scene_(scene), sim_(std::make_uniqu
       coupled = CoupledCantilever{c.k_c_N_m, mass, 2.0 * c.params.damping_ratio * std::sqrt(c.k_c_N_m * mass)};
     }
     const Vec3& probe = scene.dem.positions_m[scene.probe_particle];
-    auto tip = std::make_unique<TipBody>(*scene.tip, *scene.protocol, probe.x(), probe.y(), coupled,
+    auto tip = std::make_unique<TipBody>(*scene.tip, *scene.protocol, probe.x() + scene.tip_offset_x_m,
+                                         probe.y() + scene.tip_offset_y_m, coupled,
                                          scene.dem.positions_m.size(), scene.dem.particles.radius_m);
     tip_ = tip.get();
     sim_->add_interaction(std::move(tip));

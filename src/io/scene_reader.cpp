@@ -164,6 +164,8 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
     scene.probe_particle = candidates[rng.below(candidates.size())];
   }
   const Vec3& probe = x[scene.probe_particle];
+  scene.tip_offset_x_m = p.number_or("offset_x_m", 0.0, Range{-1e-3, 1e-3, false, false});
+  scene.tip_offset_y_m = p.number_or("offset_y_m", 0.0, Range{-1e-3, 1e-3, false, false});
   const double probe_top = probe.z() + R;
   const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, Range::any());
   const std::string profile = p.string("profile", {"linear", "smooth_reversal"});

@@ -43,6 +43,8 @@ struct Scene {
   std::optional<TipParams> tip;
   std::optional<Protocol> protocol;  // with a tip
   int probe_particle = -1;           // the particle under the tip at the start
+  double tip_offset_x_m = 0.0;       // tip axis relative to the probe centre, in x-y
+  double tip_offset_y_m = 0.0;
   CantileverSpec cantilever;
   std::uint64_t steps = 0;           // run length
   OutputSpec output;
