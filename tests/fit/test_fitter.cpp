@@ -11,7 +11,6 @@
 // A_tip = 1e-18 J, plus seeded Gaussian noise of 1e-11 N: 1642 points, about
 // 20 ms per forward run. The fit configurations apply the same overrides, so
 // the model at the truth is exactly the noiseless curve.
-#include <fcntl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -43,12 +42,15 @@
 #include "sootfit/fit/objective.hpp"
 #include "sootfit/fit/optimizers.hpp"
 #include "sootfit/io/scene_reader.hpp"
+#include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace sootfit;
+using sootfit::test::slurp;
 
 const std::string kExe = SOOTFIT_EXE;
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
@@ -58,13 +60,6 @@ constexpr double kTruthTip = 1e-18;        // J
 constexpr double kNoise = 1e-11;           // N
 constexpr std::uint64_t kNoiseSeed = 3;
 const std::map<std::string, double> kShorten = {{"protocol.final_height_m", 4.3e-8}, {"protocol.dwell_s", 1e-9}};
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 std::string quoted(const std::string& s) {
   std::string q = "'";
@@ -527,34 +522,14 @@ TEST_F(Fitter, CliInterruptWritesAnIncompleteReportAndExits130) {
   const std::string path = write_config(
       "interrupt", base_config(json::array({{{"method", "GN_DIRECT_L"}, {"max_evaluations", 100000}, {"tolerance", 1e-15}}})));
   const fs::path folder = dir_ / "interrupt";
-  const std::string out = (folder / "stdout.txt").string(), err = (folder / "stderr.txt").string();
-
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(o, 1);
-    ::dup2(e, 2);
-    ::execl(kExe.c_str(), kExe.c_str(), "fit", path.c_str(), "-q", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  test::Child child({"fit", path, "-q"}, folder / "stdout.txt", folder / "stderr.txt");
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "the fit ended before the interrupt: " << slurp(err);
-  ASSERT_EQ(::kill(pid, SIGINT), 0);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  pid_t done = 0;
-  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  if (done == 0) {
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, &status, 0);
-    FAIL() << "sootfit fit did not stop within 60 s of SIGINT";
-  }
-  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(err);
+  ASSERT_TRUE(child.running()) << "the fit ended before the interrupt: " << slurp(folder / "stderr.txt");
+  child.send(SIGINT);
+  const std::optional<test::ChildExit> ended = child.wait_for(std::chrono::seconds(60));
+  ASSERT_TRUE(ended) << "sootfit fit did not stop within 60 s of SIGINT";
+  ASSERT_EQ(ended->signal, 0) << "killed by signal " << ended->signal;
+  EXPECT_EQ(ended->exit_code, 130) << slurp(folder / "stderr.txt");
 
   ASSERT_TRUE(fs::exists(folder / "report.json"));
   const json report = json::parse(slurp(folder / "report.json"));  // throws (fails) if it does not parse

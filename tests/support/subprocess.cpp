@@ -1,0 +1,98 @@
+#include "subprocess.hpp"
+
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <stdexcept>
+#include <thread>
+
+#include "scratch.hpp"
+
+namespace sootfit::test {
+
+Child::Child(const std::vector<std::string>& args, const std::filesystem::path& stdout_file,
+             const std::filesystem::path& stderr_file, const ChildOptions& options) {
+  // Everything the child needs is prepared before fork: after it, only
+  // async-signal-safe calls.
+  static const std::string exe = SOOTFIT_EXE;
+  std::vector<std::string> argv_text{exe};
+  argv_text.insert(argv_text.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : argv_text) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string out = stdout_file.string(), err = stderr_file.string();
+  rlimit limit{};
+  if (options.file_size_limit_bytes) limit.rlim_cur = limit.rlim_max = *options.file_size_limit_bytes;
+
+  pid_ = ::fork();
+  if (pid_ < 0) throw std::runtime_error("fork failed");
+  if (pid_ == 0) {
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (o < 0 || e < 0) ::_exit(126);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    if (options.file_size_limit_bytes) {
+      ::signal(SIGXFSZ, SIG_IGN);  // kept across exec: a write past the limit fails with EFBIG
+      if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(125);
+    }
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+}
+
+Child::~Child() {
+  if (running()) {
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+  }
+}
+
+bool Child::running() {
+  if (exit_) return false;
+  int status = 0;
+  const pid_t done = ::waitpid(pid_, &status, WNOHANG);
+  if (done == 0) return true;
+  ChildExit e;
+  if (done == pid_ && WIFEXITED(status)) e.exit_code = WEXITSTATUS(status);
+  if (done == pid_ && WIFSIGNALED(status)) e.signal = WTERMSIG(status);
+  exit_ = e;
+  return false;
+}
+
+void Child::send(int signal) const {
+  if (!exit_) ::kill(pid_, signal);
+}
+
+std::optional<ChildExit> Child::wait_for(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (running()) {
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return exit_;
+}
+
+RunResult run_sootfit(const std::vector<std::string>& args, const std::filesystem::path& dir,
+                      const ChildOptions& options) {
+  const std::filesystem::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  RunResult r;
+  {
+    Child child(args, out, err, options);
+    if (const auto e = child.wait_for(std::chrono::minutes(10))) r.exit_code = e->exit_code;
+  }
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+}  // namespace sootfit::test
