@@ -23,6 +23,10 @@ Command add_deposit(CLI::App& app);
 std::atomic<bool>& stop_requested();
 void install_stop_handlers();
 
+// Creates an output folder (and its parents) before any work is done; throws
+// std::runtime_error "cannot create the output folder DIR: REASON".
+void create_output_folder(const std::string& dir);
+
 // Progress line on stderr: steps, simulated time, elapsed and ETA.
 void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s);
 

@@ -1,5 +1,7 @@
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <stdexcept>
 
 #include "commands.hpp"
 
@@ -17,6 +19,12 @@ extern "C" void on_stop_signal(int) { stop_requested().store(true); }
 void install_stop_handlers() {
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+}
+
+void create_output_folder(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create the output folder " + dir + ": " + ec.message());
 }
 
 void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s) {

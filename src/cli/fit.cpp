@@ -20,14 +20,14 @@ struct FitCommandOptions {
 
 int run_fit_command(const FitCommandOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
+  const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
+  create_output_folder(dir);
   install_stop_handlers();
   fit::FitOptions options;
   options.threads = o.threads;
   options.stop = &stop_requested();
   if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "fit: " << line << "\n"; };
   const fit::FitResult result = fit::run_fit(config, options);
-  const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
-  std::filesystem::create_directories(dir);
   const fit::ReportPaths paths = fit::write_fit_report(dir, result);
 
   const fit::FitStatistics& s = result.statistics;

@@ -1,5 +1,7 @@
 // sootfit: DEM simulation of soot aggregates under an AFM tip, and fitting of
 // its parameters to measured force curves.
+#include <hdf5.h>
+
 #include <iostream>
 #include <vector>
 
@@ -7,6 +9,10 @@
 #include "sootfit/core/errors.hpp"
 
 int main(int argc, char** argv) {
+  // The HDF5 writers close every file themselves. Without this, HDF5 closes
+  // at exit whatever it still holds, and after a close that failed (a full
+  // disk) HDF5 1.10 crashes there, turning a clean error into a segfault.
+  H5dont_atexit();
   CLI::App app{"sootfit: DEM simulation of soot aggregates under an AFM tip, fitted to measured force curves"};
   app.require_subcommand(1);
   std::vector<sootfit::cli::Command> commands = {sootfit::cli::add_simulate(app), sootfit::cli::add_fit(app),

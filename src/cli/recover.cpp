@@ -44,6 +44,7 @@ int run_recover(const RecoverOptions& o) {
   options.finer_dt_factor = o.finer_dt;
   options.threads = o.threads;
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
+  create_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
   install_stop_handlers();
   options.stop = &stop_requested();

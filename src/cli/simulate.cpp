@@ -28,7 +28,7 @@ int run_simulate(const SimulateOptions& o) {
 
   const std::string dir =
       o.out_dir.empty() ? (std::filesystem::path("out") / std::filesystem::path(o.scene).stem()).string() : o.out_dir;
-  std::filesystem::create_directories(dir);
+  create_output_folder(dir);
 
   afm::Experiment experiment(scene);
   afm::RunOptions run;

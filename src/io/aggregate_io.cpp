@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
 
 namespace sootfit::io {
@@ -319,26 +320,11 @@ void write_aggregate(const std::string& path, const AggregateGeometry& geometry,
     points.push_back(p / length_unit_m);
   }
 
-  const std::string tmp = path + ".tmp";
-  std::error_code ignored;
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
+  write_file_atomic(path, [&](std::ostream& out) {
     out.imbue(std::locale::classic());
     out << std::setprecision(17);
     write_points(out, points, format);
-    out.close();
-    if (!out) {
-      std::filesystem::remove(tmp, ignored);
-      throw std::runtime_error("error while writing " + tmp);
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
-  }
+  });
 }
 
 }  // namespace sootfit::io

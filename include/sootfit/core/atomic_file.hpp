@@ -9,8 +9,10 @@
 namespace sootfit {
 
 // Calls write(stream) on a temporary file, checks the stream, then renames it
-// onto path. Throws std::runtime_error naming the path on any failure, after
-// removing the temporary file.
+// onto path. A failure throws std::runtime_error "cannot write PATH: REASON"
+// (one line; the system's reason, e.g. "No space left on device"); an
+// exception from write propagates. Either way the temporary file is removed
+// and an earlier file at path is left as it was.
 void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write);
 void write_file_atomic(const std::string& path, const std::string& content);
 

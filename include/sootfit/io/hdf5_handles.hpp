@@ -39,8 +39,9 @@ class Hid {
   Closer closer_ = nullptr;
 };
 
-// The most specific message on HDF5's error stack, e.g. "unable to open file:
-// name = '...', errno = 2, error message = 'No such file or directory'".
+// The most specific message on HDF5's error stack, on one line; for a failed
+// system call its head and the system's reason, e.g. "unable to open file: No
+// such file or directory" or "file write failed: No space left on device".
 inline std::string hdf5_error() {
   std::string message;
   H5Ewalk2(
@@ -51,7 +52,18 @@ inline std::string hdf5_error() {
       },
       &message);
   H5Eclear2(H5E_DEFAULT);
-  return message.empty() ? "unknown HDF5 error" : message;
+  if (message.empty()) return "unknown HDF5 error";
+  // A failed read or write: "file write failed: time = ..., errno = 28, error
+  // message = 'No space left on device', buf = ...". Keep its head and the
+  // system's reason, on one line.
+  const std::string system = "error message = '";
+  const std::size_t at = message.find(system);
+  if (at != std::string::npos) {
+    const std::size_t begin = at + system.size();
+    message = message.substr(0, message.find(':')) + ": " + message.substr(begin, message.find('\'', begin) - begin);
+  }
+  for (char& c : message) c = c == '\n' ? ' ' : c;
+  return message;
 }
 
 // Every HDF5 call goes through one of these: a negative result throws
