@@ -16,6 +16,10 @@
 # Prints the number of executions per harness and exits non-zero on any crash,
 # leak, time-out or sanitizer report.
 #
+# SOOTFIT_FUZZ_RUNS=N stops each harness after N executions (or SECONDS,
+# whichever comes first): `SOOTFIT_FUZZ_RUNS=1000000 tools/fuzz.sh 7200` is the
+# long campaign whose counts the README reports.
+#
 # SOOTFIT_FUZZ_KEEP_GOING=1 fuzzes on after a finding (libFuzzer's fork mode with
 # -ignore_crashes/-ignore_timeouts/-ignore_ooms), to collect several bugs in one
 # long campaign; every finding is still saved and still fails the run.
@@ -47,6 +51,8 @@ mkdir -p "$build_dir/crashes" "$build_dir/logs"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:symbolize=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:symbolize=1}
 
+runs=()
+[ -n "${SOOTFIT_FUZZ_RUNS:-}" ] && runs=(-runs="$SOOTFIT_FUZZ_RUNS")
 keep_going=()
 if [ "${SOOTFIT_FUZZ_KEEP_GOING:-0}" = 1 ]; then
   keep_going=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
@@ -66,7 +72,7 @@ for h in "${harnesses[@]}"; do
   status=0
   artifacts_before=$(find "$build_dir/crashes" -name "$h-*" | wc -l)
   "$binary" -max_total_time="$seconds" -print_final_stats=1 -timeout=30 -rss_limit_mb=2048 -print_funcs=0 \
-    "${dict[@]}" "${keep_going[@]}" -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
+    "${dict[@]}" "${runs[@]}" "${keep_going[@]}" -artifact_prefix="$build_dir/crashes/$h-" "$corpus" >"$log" 2>&1 || status=$?
   artifacts=$(( $(find "$build_dir/crashes" -name "$h-*" | wc -l) - artifacts_before ))
   if [ ${#keep_going[@]} -eq 0 ]; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9]*\).*/\1/p' "$log" | tail -1)
@@ -81,7 +87,7 @@ for h in "${harnesses[@]}"; do
     echo "fuzz:   log $log" >&2
     grep -E "Test unit written to|^CRASH_|written to .*crashes" "$log" | sed 's/^/fuzz:   /' >&2 || true
   else
-    echo "fuzz: $h: $execs executions in $seconds s, corpus $files files, no finding" >&2
+    echo "fuzz: $h: $execs executions (at most $seconds s), corpus $files files, no finding" >&2
   fi
 done
 echo "fuzz: done in $((SECONDS - start)) s" >&2
