@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 
@@ -37,6 +38,7 @@ std::string fixed(double value, int digits) {
 
 int run_aggregate(const AggregateOptions& o) {
   if (o.n < 2) throw InputError("command line", "-n", "expected at least 2 particles, got " + std::to_string(o.n));
+  if (const auto problem = limits::generator_problem(o.n)) throw InputError("command line", "-n", *problem);
   if (!(o.df > 1.0 && o.df < 3.0))
     throw InputError("command line", "--df", "expected a fractal dimension in (1, 3), got " + fixed(o.df, 6));
   if (!(o.kf > 0.0) || !std::isfinite(o.kf))

@@ -21,6 +21,7 @@
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -115,6 +116,7 @@ void check(const DepositCliOptions& o) {
   if (o.length_unit_m && (!(*o.length_unit_m > 0.0) || !std::isfinite(*o.length_unit_m)))
     throw InputError(kCommandLine, "--length-unit-m", "expected a positive, finite length in metres");
   if (o.n && *o.n < 2) throw InputError(kCommandLine, "-n", "expected at least 2 particles, got " + std::to_string(*o.n));
+  if (const auto problem = o.n ? limits::generator_problem(*o.n) : std::nullopt) throw InputError(kCommandLine, "-n", *problem);
   if (o.n && !(o.df > 1.0 && o.df < 3.0))
     throw InputError(kCommandLine, "--df", "expected a fractal dimension in (1, 3), got " + number(o.df));
   if (o.n && (!(o.kf > 0.0) || !std::isfinite(o.kf)))

@@ -18,6 +18,7 @@
 
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/resource_limits.hpp"
 
 namespace sootfit::io {
 namespace {
@@ -295,6 +296,7 @@ AggregateFormat format_from_extension(const std::string& path) {
 AggregateGeometry read_aggregate(const std::string& path, AggregateFormat format,
                                  double length_unit_m) {
   check_length_unit(path, length_unit_m);
+  if (const auto problem = limits::text_file_problem(path, limits::kAggregateFile)) throw InputError(path, "", *problem);
   LineReader reader(path, format == AggregateFormat::Xyz);
   Points points;
   switch (format) {

@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/resource_limits.hpp"
 
 namespace sootfit::io {
 namespace {
@@ -405,6 +406,8 @@ std::vector<CurveSegment> split_at_turn(const std::vector<Row>& rows, bool split
 }  // namespace
 
 MeasuredCurve read_measured_curve(const std::string& path, const CurveReadOptions& options) {
+  if (const auto problem = limits::text_file_problem(path, limits::kMeasuredCurveFile))
+    throw InputError(path, "", *problem);
   LineReader reader(path);
   const Table table = read_header(reader);
   Picks picks{};

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/neck_graph.hpp"
 #include "sootfit/dem/random.hpp"
 #include "sootfit/dem/time_step.hpp"
@@ -305,6 +306,19 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     o->finish();
   }
   root.finish();
+
+  // Absurd runs are refused here, before the simulation and its curve are allocated.
+  const double count = static_cast<double>(n), steps = static_cast<double>(scene.steps);
+  if (const auto problem = limits::run_time_problem(count, steps)) {
+    throw time.has("steps") || time.has("duration_s") ? time.error(time.has("steps") ? "steps" : "duration_s", *problem)
+                                                      : root.error("protocol", *problem);
+  }
+  const double curve_rows = scene.tip ? steps / static_cast<double>(scene.output.sample_every_steps) + 2.0 : 0.0;
+  if (const auto problem = limits::run_memory_problem(count, curve_rows)) {
+    throw curve_rows * limits::kCurveSampleBytes > count * limits::kSimulationBytesPerParticle
+        ? root.error("output.sample_every_steps", *problem)
+        : aggregate.error("file", *problem);
+  }
   return scene;
 }
 

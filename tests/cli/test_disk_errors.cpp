@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../support/quick_fit.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
 
@@ -120,22 +121,10 @@ TEST(DiskErrors, SimulateOnAFullDiskKeepsTheEarlierOutputs) {
   expect_unchanged(before, out);
 }
 
-// The demo fit cut to three BOBYQA runs without covariance (about a second).
-// It exits with 4 (the budget is spent before convergence) after writing its report.
-fs::path write_quick_fit(const ScratchDir& dir) {
-  json config = json::parse(slurp(kSource + "/fits/demo/fit.json"));
-  config["scene"] = kSource + "/data/scenes/single_particle_pull.json";
-  config["curves"][0]["file"] = kSource + "/data/curves/demo_single_particle_pull.csv";
-  config["optimizer"] = {{"pipeline", json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}})},
-                         {"covariance", false},
-                         {"threads", 1}};
-  const fs::path path = dir / "fit.json";
-  sootfit::test::write_text(path, config.dump(2) + "\n");
-  return path;
-}
-
+// The quick demo fit (tests/support/quick_fit.hpp): exit 4 once its report is written.
 RunResult fit(const ScratchDir& dir, const fs::path& out, const ChildOptions& options = {}) {
-  return run_sootfit({"fit", write_quick_fit(dir).string(), "-q", "-o", out.string()}, dir.path(), options);
+  return run_sootfit({"fit", sootfit::test::write_quick_fit(dir.path()).string(), "-q", "-o", out.string()},
+                     dir.path(), options);
 }
 
 TEST(DiskErrors, FitIntoAFolderUnderARegularFileNamesItBeforeFitting) {

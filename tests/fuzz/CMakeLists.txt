@@ -36,6 +36,7 @@ add_compile_options(-fno-math-errno)
 # that comes to call code in another file gives an undefined reference when
 # the harnesses link: add that file here.
 set(SOOTFIT_FUZZ_LIB_SOURCES
+  src/core/atomic_file.cpp src/core/resource_limits.cpp
   src/io/aggregate_io.cpp src/io/json_object.cpp src/io/measured_curve.cpp
   src/io/scene_blocks.cpp src/io/scene_reader.cpp
   src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp

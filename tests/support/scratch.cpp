@@ -1,8 +1,10 @@
 #include "scratch.hpp"
 
 #include <sys/mount.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -32,6 +34,28 @@ std::set<std::string> file_names(const fs::path& dir) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) names.insert(entry.path().filename().string());
   return names;
+}
+
+namespace {
+
+// Extends path to `bytes`; true if it then occupies less than 1 MiB of disk.
+bool resize_sparse(const fs::path& path, std::uintmax_t bytes) {
+  std::error_code ec;
+  fs::resize_file(path, bytes, ec);
+  struct stat info {};
+  return !ec && ::stat(path.c_str(), &info) == 0 && info.st_blocks * 512 < (1 << 20);
+}
+
+}  // namespace
+
+bool make_sparse_file(const fs::path& path, std::uintmax_t bytes) {
+  write_text(path, "");
+  // A 64 MiB probe first, so that a file system without sparse files is not
+  // made to write the whole size.
+  const bool sparse = resize_sparse(path, std::min<std::uintmax_t>(bytes, 64 << 20)) && resize_sparse(path, bytes);
+  std::error_code ignored;
+  if (!sparse) fs::remove(path, ignored);
+  return sparse;
 }
 
 ScratchDir::ScratchDir(const std::string& label) {

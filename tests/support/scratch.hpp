@@ -1,6 +1,6 @@
 #pragma once
 // Files for tests: a scratch folder per test, reading a file whole, listing a
-// folder, and a tiny tmpfs (a real full disk) where mounting is permitted.
+// folder, huge sparse files, and a tiny tmpfs (a real full disk) where mounting is permitted.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -12,6 +12,9 @@ namespace sootfit::test {
 std::string slurp(const std::filesystem::path& path);  // "" if it cannot be read
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::set<std::string> file_names(const std::filesystem::path& dir);  // the entries' names
+// A file of `bytes` zero bytes that occupies (almost) no disk: false, and no
+// file, where the file system cannot make it sparse.
+bool make_sparse_file(const std::filesystem::path& path, std::uintmax_t bytes);
 
 // <gtest temp dir>/sootfit_<label>_<pid>_<test name>, created empty, removed
 // with everything in it at the end.

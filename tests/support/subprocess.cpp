@@ -24,8 +24,10 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
   for (std::string& a : argv_text) argv.push_back(a.data());
   argv.push_back(nullptr);
   const std::string out = stdout_file.string(), err = stderr_file.string();
-  rlimit limit{};
-  if (options.file_size_limit_bytes) limit.rlim_cur = limit.rlim_max = *options.file_size_limit_bytes;
+  rlimit file_size{}, address_space{};
+  if (options.file_size_limit_bytes) file_size.rlim_cur = file_size.rlim_max = *options.file_size_limit_bytes;
+  if (options.address_space_limit_bytes)
+    address_space.rlim_cur = address_space.rlim_max = *options.address_space_limit_bytes;
 
   pid_ = ::fork();
   if (pid_ < 0) throw std::runtime_error("fork failed");
@@ -42,8 +44,9 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
     ::dup2(e, 2);
     if (options.file_size_limit_bytes) {
       ::signal(SIGXFSZ, SIG_IGN);  // kept across exec: a write past the limit fails with EFBIG
-      if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(125);
+      if (::setrlimit(RLIMIT_FSIZE, &file_size) != 0) ::_exit(125);
     }
+    if (options.address_space_limit_bytes && ::setrlimit(RLIMIT_AS, &address_space) != 0) ::_exit(125);
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
@@ -60,9 +63,11 @@ Child::~Child() {
 bool Child::running() {
   if (exit_) return false;
   int status = 0;
-  const pid_t done = ::waitpid(pid_, &status, WNOHANG);
+  rusage usage{};
+  const pid_t done = ::wait4(pid_, &status, WNOHANG, &usage);
   if (done == 0) return true;
   ChildExit e;
+  e.max_rss_kb = usage.ru_maxrss;
   if (done == pid_ && WIFEXITED(status)) e.exit_code = WEXITSTATUS(status);
   if (done == pid_ && WIFSIGNALED(status)) e.signal = WTERMSIG(status);
   exit_ = e;
@@ -86,10 +91,15 @@ RunResult run_sootfit(const std::vector<std::string>& args, const std::filesyste
                       const ChildOptions& options) {
   const std::filesystem::path out = dir / "stdout.txt", err = dir / "stderr.txt";
   RunResult r;
+  const auto start = std::chrono::steady_clock::now();
   {
     Child child(args, out, err, options);
-    if (const auto e = child.wait_for(std::chrono::minutes(10))) r.exit_code = e->exit_code;
+    if (const auto e = child.wait_for(std::chrono::minutes(10))) {
+      r.exit_code = e->exit_code;
+      r.max_rss_kb = e->max_rss_kb;
+    }
   }
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.out = slurp(out);
   r.err = slurp(err);
   return r;

@@ -2,8 +2,8 @@
 // Running the built sootfit executable (SOOTFIT_EXE) from a test as a child
 // process: stdout and stderr go to files, the child can get a file-size limit
 // (RLIMIT_FSIZE, with SIGXFSZ ignored, so that a write past the limit fails
-// with EFBIG as on a full disk), and it can be signalled and waited for with a
-// deadline.
+// with EFBIG as on a full disk) and a memory limit, and it can be signalled
+// and waited for with a deadline.
 #include <sys/types.h>
 
 #include <chrono>
@@ -16,13 +16,15 @@
 namespace sootfit::test {
 
 struct ChildOptions {
-  std::optional<std::uintmax_t> file_size_limit_bytes;  // RLIMIT_FSIZE of the child
+  std::optional<std::uintmax_t> file_size_limit_bytes;      // RLIMIT_FSIZE of the child
+  std::optional<std::uintmax_t> address_space_limit_bytes;  // RLIMIT_AS: a safety net for runs that must not allocate
 };
 
 // How a child ended: its exit code, or the signal that killed it.
 struct ChildExit {
-  int exit_code = -1;  // -1 when killed by a signal
-  int signal = 0;      // the signal, when killed by one
+  int exit_code = -1;     // -1 when killed by a signal
+  int signal = 0;         // the signal, when killed by one
+  long max_rss_kb = 0;    // its peak resident memory
 };
 
 class Child {
@@ -47,6 +49,8 @@ class Child {
 struct RunResult {
   int exit_code = -1;  // -1 when killed by a signal (or still running after 10 minutes)
   std::string out, err;
+  long max_rss_kb = 0;
+  double wall_seconds = 0;
 };
 
 // Runs SOOTFIT_EXE with args to the end; its stdout and stderr are kept in
