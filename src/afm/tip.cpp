@@ -71,8 +71,7 @@ TipBody::TipBody(const TipParams& params, const Protocol& protocol, double x_m, 
       radius_(radius_m),
       base_z_(protocol.z(0.0)),
       apex_(x_m, y_m, protocol.z(0.0)),
-      history_(n_particles),
-      in_contact_(n_particles, 0) {
+      contacts_(n_particles) {
   if (params_.hamaker) {
     const bool sphere = params_.geometry.shape == TipShape::Sphere;
     params_.hamaker->geometry = sphere ? dem::HamakerGeometry::SphereSphere : dem::HamakerGeometry::SpherePlane;
@@ -104,29 +103,13 @@ void TipBody::loop(dem::ParticleState& s, double hist_dt) {
   const double reach2 = reach_ * reach_;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if ((s.x[i] - apex_).squaredNorm() > reach2) {
-      if constexpr (kContact) {
-        if (in_contact_[i]) {
-          history_[i].reset();
-          in_contact_[i] = 0;
-        }
-      }
+      if constexpr (kContact) contacts_.release(i);
       continue;
     }
     const SurfacePoint sp = closest_surface_point(params_.geometry, apex_, s.x[i]);
     const double gap = sp.distance - radius_;
     Vec3 f = Vec3::Zero();
-    if constexpr (kContact) {
-      if (gap < 0.0) {
-        const dem::ContactPoint c = dem::sphere_surface_contact(sp.normal, gap, radius_, s.v[i], s.w[i], v_tip);
-        const dem::ContactForce cf = dem::contact_force<M, true>(*params_.contact, c, history_[i], hist_dt);
-        in_contact_[i] = 1;
-        f = cf.force_i;
-        s.tau[i] += cf.torque_i;
-      } else if (in_contact_[i]) {
-        history_[i].reset();
-        in_contact_[i] = 0;
-      }
-    }
+    if constexpr (kContact) f = contacts_.force<M>(i, *params_.contact, {sp.normal, gap, v_tip}, radius_, s, hist_dt);
     if constexpr (kHamaker) f -= (*hamaker_)(gap) * sp.normal;
     s.f[i] += f;
     force_z_ -= f.z();
@@ -137,9 +120,7 @@ double TipBody::potential_energy(const dem::ParticleState& s) const {
   double e = 0.0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double gap = closest_surface_point(params_.geometry, apex_, s.x[i]).distance - radius_;
-    if (params_.contact && gap < 0.0) {
-      e += 0.5 * params_.contact->k_n * gap * gap + dem::history_energy(*params_.contact, history_[i]);
-    }
+    if (params_.contact) e += contacts_.energy(i, *params_.contact, gap);
     if (params_.hamaker) e += params_.hamaker->potential(radius_, gap);
   }
   if (cantilever_) e += 0.5 * cantilever_->k_c_N_m * deflection_ * deflection_;

@@ -3,7 +3,7 @@
 namespace sootfit::dem {
 
 SubstrateForces::SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m)
-    : params_(params), radius_(radius_m), history_(n_particles), in_contact_(n_particles, 0) {
+    : params_(params), radius_(radius_m), contacts_(n_particles) {
   if (params_.hamaker) {
     params_.hamaker->geometry = HamakerGeometry::SpherePlane;
     hamaker_.emplace(*params_.hamaker, radius_m);
@@ -27,18 +27,7 @@ void SubstrateForces::loop(ParticleState& s, double hist_dt) {
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double gap = s.x[i].z() - params_.z_m - radius_;
     Vec3 f = Vec3::Zero();
-    if constexpr (kContact) {
-      if (gap < 0.0) {
-        const ContactPoint c = sphere_surface_contact(n, gap, radius_, s.v[i], s.w[i], still);
-        const ContactForce cf = contact_force<M, true>(*params_.contact, c, history_[i], hist_dt);
-        in_contact_[i] = 1;
-        f = cf.force_i;
-        s.tau[i] += cf.torque_i;
-      } else if (in_contact_[i]) {
-        history_[i].reset();
-        in_contact_[i] = 0;
-      }
-    }
+    if constexpr (kContact) f = contacts_.force<M>(i, *params_.contact, {n, gap, still}, radius_, s, hist_dt);
     if constexpr (kHamaker) f.z() -= (*hamaker_)(gap);
     s.f[i] += f;
     reaction_ -= f;
@@ -49,7 +38,7 @@ double SubstrateForces::potential_energy(const ParticleState& s) const {
   double e = 0.0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double gap = s.x[i].z() - params_.z_m - radius_;
-    if (params_.contact && gap < 0.0) e += 0.5 * params_.contact->k_n * gap * gap + history_energy(*params_.contact, history_[i]);
+    if (params_.contact) e += contacts_.energy(i, *params_.contact, gap);
     if (params_.hamaker) e += params_.hamaker->potential(radius_, gap);
   }
   return e;

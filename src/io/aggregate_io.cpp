@@ -19,29 +19,18 @@
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/core/resource_limits.hpp"
+#include "text.hpp"
 
 namespace sootfit::io {
 namespace {
 
 using Points = std::vector<Eigen::Vector3d>;
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
+using text::lower;
+using text::trim;
 
-std::string trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t\f\v");
-  if (first == std::string_view::npos) return {};
-  return std::string(s.substr(first, s.find_last_not_of(" \t\f\v") - first + 1));
-}
-
-std::string backticked(std::string_view s) {
-  std::string text = "`";  // built by appends: `"`" + ... + "`"` trips a GCC 12 -Wrestrict false alarm
-  text += trim(s);
-  return text += '`';
-}
+// The offending field, trimmed and quoted, for a message.
+std::string backticked(std::string_view s) { return text::backticked(trim(s)); }
 
 std::string number_text(double value) {
   std::ostringstream out;

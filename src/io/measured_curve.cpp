@@ -15,29 +15,16 @@
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/core/resource_limits.hpp"
+#include "text.hpp"
 
 namespace sootfit::io {
 namespace {
 
 // ---------------------------------------------------------------- text helpers
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-std::string trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t\f\v");
-  if (first == std::string_view::npos) return {};
-  return std::string(s.substr(first, s.find_last_not_of(" \t\f\v") - first + 1));
-}
-
-std::string backticked(std::string_view s) {
-  std::string text = "`";  // built by appends, see aggregate_io.cpp (GCC 12 -Wrestrict)
-  text += s;
-  return text += '`';
-}
+using text::backticked;
+using text::lower;
+using text::trim;
 
 std::string single_quoted(std::string_view s) {
   std::string text = "'";

@@ -11,6 +11,7 @@
 #include "sootfit/dem/contact_law.hpp"
 #include "sootfit/dem/hamaker.hpp"
 #include "sootfit/dem/interaction.hpp"
+#include "sootfit/dem/surface_contacts.hpp"
 
 namespace sootfit::afm {
 
@@ -86,8 +87,7 @@ class TipBody final : public dem::Interaction {
   Vec3 apex_;
   double force_z_ = 0.0;
   double reach_;                  // beyond this centre distance from the apex nothing interacts
-  std::vector<dem::ContactHistory> history_;
-  std::vector<char> in_contact_;
+  dem::SurfaceContacts contacts_;
 };
 
 }  // namespace sootfit::afm

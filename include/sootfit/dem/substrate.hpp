@@ -7,6 +7,7 @@
 #include "sootfit/dem/contact_law.hpp"
 #include "sootfit/dem/hamaker.hpp"
 #include "sootfit/dem/interaction.hpp"
+#include "sootfit/dem/surface_contacts.hpp"
 
 namespace sootfit::dem {
 
@@ -32,8 +33,7 @@ class SubstrateForces final : public Interaction {
   SubstrateParams params_;
   std::optional<HamakerForce> hamaker_;
   double radius_;
-  std::vector<ContactHistory> history_;  // one per particle
-  std::vector<char> in_contact_;
+  SurfaceContacts contacts_;
   Vec3 reaction_ = Vec3::Zero();
 };
 
