@@ -4,21 +4,18 @@
 // aggregates are small generated ones (N = 20-24), so that the one run to rest
 // (8.3e5 steps of 24 particles, 41 ns) takes a second or two. The CLI runs
 // stop at a short time limit: determinism does not need a settled aggregate.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
@@ -29,51 +26,19 @@ namespace {
 
 namespace fs = std::filesystem;
 using sootfit::dem::Vec3;
+using sootfit::test::RunResult;
+using sootfit::test::slurp;
 
-const std::string kExe = SOOTFIT_EXE;
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/bench_deposition_N150.json";
 constexpr double kR = 1.4e-8;  // the scene's particle radius
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
 class Deposition : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_deposition_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-
-  RunResult run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = quoted(kExe) + " " + args + " >" + quoted(out.string()) + " 2>" + quoted(err.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+  // Runs `sootfit deposit ARGS`.
+  RunResult run_deposit(const std::vector<std::string>& args) const {
+    std::vector<std::string> command{"deposit"};
+    command.insert(command.end(), args.begin(), args.end());
+    return sootfit::test::run_sootfit(command, dir_);
   }
 
   // The benchmark scene's physics with a generated aggregate, read the way
@@ -89,7 +54,8 @@ class Deposition : public ::testing::Test {
         kScene, {{"aggregate.file", file.string()}, {"aggregate.format", "xyz"}, {"aggregate.length_unit_m", 1.0}});
   }
 
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"deposition"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 double max_pair_distance_change(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
@@ -176,16 +142,16 @@ TEST_F(Deposition, RejectsBadOptionsAndScenesWithoutSubstrate) {
 }
 
 TEST_F(Deposition, SameSeedSameBytes) {
-  const auto deposit = [&](const std::string& name, const std::string& extra) {
-    return run("deposit " + quoted(kScene) + " -q -n 20 --seed 3 --max-time-s 3e-9 -o " +
-               quoted((dir_ / (name + ".vtk")).string()) + " --necks-out " +
-               quoted((dir_ / (name + "_necks.csv")).string()) + " " + extra);
+  const auto deposit = [&](const std::string& name, const std::string& rotation_seed) {
+    return run_deposit({kScene, "-q", "-n", "20", "--seed", "3", "--max-time-s", "3e-9", "-o",
+                        (dir_ / (name + ".vtk")).string(), "--necks-out", (dir_ / (name + "_necks.csv")).string(),
+                        "--rotation-seed", rotation_seed});
   };
-  const RunResult a = deposit("a", "--rotation-seed 5");
+  const RunResult a = deposit("a", "5");
   ASSERT_EQ(a.exit_code, 0) << a.err;
-  const RunResult b = deposit("b", "--rotation-seed 5");
+  const RunResult b = deposit("b", "5");
   ASSERT_EQ(b.exit_code, 0) << b.err;
-  const RunResult c = deposit("c", "--rotation-seed 6");
+  const RunResult c = deposit("c", "6");
   ASSERT_EQ(c.exit_code, 0) << c.err;
   EXPECT_EQ(slurp(dir_ / "a.vtk"), slurp(dir_ / "b.vtk"));
   EXPECT_EQ(slurp(dir_ / "a_necks.csv"), slurp(dir_ / "b_necks.csv"));
@@ -220,8 +186,8 @@ TEST_F(Deposition, DepositsAGivenAggregateFile) {
   sootfit::io::write_aggregate(file.string(), {sootfit::dem::generate_aggregate(target).positions_m},
                                sootfit::io::AggregateFormat::Mackowski, kR);
   const fs::path out = dir_ / "deposited.txt";
-  const RunResult r = run("deposit " + quoted(kScene) + " -q --aggregate " + quoted(file.string()) +
-                          " --rotation 0,0,0 --max-time-s 1e-9 -o " + quoted(out.string()));
+  const RunResult r = run_deposit(
+      {kScene, "-q", "--aggregate", file.string(), "--rotation", "0,0,0", "--max-time-s", "1e-9", "-o", out.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "deposited.summary.json"));
   EXPECT_EQ(summary["aggregate"]["from"], "file");
@@ -237,23 +203,23 @@ TEST_F(Deposition, BadInputExitsWithCode2) {
   scene["hamaker"].erase("substrate");
   const fs::path no_substrate = dir_ / "no_substrate.json";
   std::ofstream(no_substrate) << scene.dump(2);
-  const std::string out = " -o " + quoted((dir_ / "x.vtk").string());
+  const std::string out = (dir_ / "x.vtk").string();
 
-  RunResult r = run("deposit " + quoted(no_substrate.string()) + " -q -n 20" + out);
+  RunResult r = run_deposit({no_substrate.string(), "-q", "-n", "20", "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("substrate"), std::string::npos) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q -n 20 --speed=-1" + out);
+  r = run_deposit({kScene, "-q", "-n", "20", "--speed=-1", "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--speed"), std::string::npos) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q -n 20 --speed -1" + out);
+  r = run_deposit({kScene, "-q", "-n", "20", "--speed", "-1", "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q -n 20 --aggregate " + quoted((dir_ / "x.txt").string()) + out);
+  r = run_deposit({kScene, "-q", "-n", "20", "--aggregate", (dir_ / "x.txt").string(), "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q --aggregate " + quoted((dir_ / "missing.txt").string()) + out);
+  r = run_deposit({kScene, "-q", "--aggregate", (dir_ / "missing.txt").string(), "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q -n 20 --rotation 1,2" + out);
+  r = run_deposit({kScene, "-q", "-n", "20", "--rotation", "1,2", "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = run("deposit " + quoted(kScene) + " -q -n 20 -o " + quoted((dir_ / "x.unknown").string()));
+  r = run_deposit({kScene, "-q", "-n", "20", "-o", (dir_ / "x.unknown").string()});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "x.vtk"));
 }

@@ -2,33 +2,25 @@
 // their headers, determinism, coupled mode and the trajectory output. Runs the
 // built executable (SOOTFIT_EXE); every run here is the one-particle scene,
 // well under a second each.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
+using sootfit::test::RunResult;
+using sootfit::test::slurp;
 
-const std::string kExe = SOOTFIT_EXE;
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 std::string first_line(const fs::path& path) {
   std::ifstream in(path);
@@ -37,59 +29,30 @@ std::string first_line(const fs::path& path) {
   return line;
 }
 
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
 class SimulateCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_simulate_cli_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
+  RunResult run(const std::vector<std::string>& args) const { return sootfit::test::run_sootfit(args, dir_); }
+
+  RunResult simulate(const std::string& out_name, const std::vector<std::string>& extra = {}) const {
+    std::vector<std::string> args{"simulate", kScene, "-q", "-o", (dir_ / out_name).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run(args);
   }
 
-  // Runs the executable with the given (already quoted) arguments.
-  RunResult run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = quoted(kExe) + " " + args + " >" + quoted(out.string()) + " 2>" + quoted(err.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
-
-  RunResult simulate(const std::string& out_name, const std::string& extra = "") const {
-    return run("simulate " + quoted(kScene) + " -q -o " + quoted((dir_ / out_name).string()) + " " + extra);
-  }
-
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"simulate_cli"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST_F(SimulateCli, TopLevelHelp) {
-  const RunResult r = run("--help");
+  const RunResult r = run({"--help"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "simulate")) << r.out;
 }
 
 TEST_F(SimulateCli, SimulateHelpListsEveryOption) {
-  const RunResult r = run("simulate --help");
+  const RunResult r = run({"simulate", "--help"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   for (const char* option : {"--out", "-o", "--set", "--quiet", "-q", "scene"}) {
     EXPECT_TRUE(contains(r.out, option)) << option << " missing from:\n" << r.out;
@@ -98,11 +61,10 @@ TEST_F(SimulateCli, SimulateHelpListsEveryOption) {
 }
 
 TEST_F(SimulateCli, CommandLineErrorsExitWithTwo) {
-  EXPECT_EQ(run("").exit_code, 2);                         // no subcommand
-  EXPECT_EQ(run("simulate").exit_code, 2);                 // no scene
-  EXPECT_EQ(run("simulate " + quoted(kScene) + " --bogus").exit_code, 2);
-  const RunResult bad_set = run("simulate " + quoted(kScene) + " -q -o " + quoted((dir_ / "x").string()) +
-                                " --set no_equals_sign");
+  EXPECT_EQ(run({}).exit_code, 2);                         // no subcommand
+  EXPECT_EQ(run({"simulate"}).exit_code, 2);               // no scene
+  EXPECT_EQ(run({"simulate", kScene, "--bogus"}).exit_code, 2);
+  const RunResult bad_set = run({"simulate", kScene, "-q", "-o", (dir_ / "x").string(), "--set", "no_equals_sign"});
   EXPECT_EQ(bad_set.exit_code, 2) << bad_set.err;
   EXPECT_TRUE(contains(bad_set.err, "dotted.key=value")) << bad_set.err;
 }
@@ -114,7 +76,7 @@ TEST_F(SimulateCli, BadSceneExitsWithTwoAndNamesFileAndKey) {
   scene["aggregate"]["file"] = (fs::path(SOOTFIT_SOURCE_DIR) / "data" / "aggregates" / "single_particle.xyz").string();
   const fs::path file = dir_ / "bad_scene.json";
   std::ofstream(file) << scene.dump(2) << "\n";
-  const RunResult r = run("simulate " + quoted(file.string()) + " -q -o " + quoted((dir_ / "out").string()));
+  const RunResult r = run({"simulate", file.string(), "-q", "-o", (dir_ / "out").string()});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, file.string())) << r.err;
   EXPECT_TRUE(contains(r.err, "protocol.approach_sped_m_s")) << r.err;
@@ -123,7 +85,7 @@ TEST_F(SimulateCli, BadSceneExitsWithTwoAndNamesFileAndKey) {
 }
 
 TEST_F(SimulateCli, OverrideTypoExitsWithTwo) {
-  const RunResult r = simulate("out", "--set contact.sliding.muu=0.5");
+  const RunResult r = simulate("out", {"--set", "contact.sliding.muu=0.5"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, "contact.sliding.muu")) << r.err;
 }
@@ -175,7 +137,7 @@ TEST_F(SimulateCli, SameSceneTwiceGivesTheSameCurve) {
 }
 
 TEST_F(SimulateCli, CoupledModeAddsTheBaseColumn) {
-  const RunResult r = simulate("coupled", "--set cantilever.mode=coupled --set cantilever.k_c_N_m=0.005");
+  const RunResult r = simulate("coupled", {"--set", "cantilever.mode=coupled", "--set", "cantilever.k_c_N_m=0.005"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(first_line(dir_ / "coupled" / "curve.csv"), "time_s,tip_z_m,force_tip_N,force_apparent_N,base_z_m");
   const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "coupled" / "summary.json"));
@@ -193,7 +155,7 @@ TEST_F(SimulateCli, CoupledModeAddsTheBaseColumn) {
 }
 
 TEST_F(SimulateCli, TrajectoryRunWritesHdf5AndXdmf) {
-  const RunResult r = simulate("traj", "--set output.trajectory_every_steps=20000");
+  const RunResult r = simulate("traj", {"--set", "output.trajectory_every_steps=20000"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path out = dir_ / "traj";
   EXPECT_TRUE(fs::exists(out / "trajectory.h5"));

@@ -16,23 +16,20 @@
 //    1000 (at N = 100 that range is too short to mean much).
 // Every aggregate is built once and shared by the tests (about 0.3 s in all).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 
@@ -289,24 +286,14 @@ TEST(AggregateGenerator, UnreachableTargetGivesUpWithAClearError) {
 namespace {
 
 namespace fs = std::filesystem;
+using sootfit::test::RunResult;
+using sootfit::test::slurp;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+std::string joined(const std::vector<std::string>& args) {
+  std::string line;
+  for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
+  return line;
 }
-
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
@@ -314,36 +301,22 @@ bool contains(const std::string& s, const std::string& part) { return s.find(par
 
 class AggregateGeneratorCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_aggregate_cli_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
+  // Runs `sootfit aggregate ARGS`.
+  RunResult run(const std::vector<std::string>& args) const {
+    std::vector<std::string> command{"aggregate"};
+    command.insert(command.end(), args.begin(), args.end());
+    return sootfit::test::run_sootfit(command, dir_);
   }
 
-  RunResult run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command =
-        quoted(SOOTFIT_EXE) + " aggregate " + args + " >" + quoted(out.string()) + " 2>" + quoted(err.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
 
-  std::string file(const std::string& name) const { return quoted((dir_ / name).string()); }
-
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"aggregate_cli"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 TEST_F(AggregateGeneratorCli, WritesTheAggregateAndPrintsDfKfRg) {
-  const RunResult r = run("-n 100 --df 1.8 --kf 1.3 -R 14e-9 --seed 3 -o " + file("agg.txt"));
+  const RunResult r =
+      run({"-n", "100", "--df", "1.8", "--kf", "1.3", "-R", "14e-9", "--seed", "3", "-o", file("agg.txt")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "Df = 1.8000")) << r.out;
   EXPECT_TRUE(contains(r.out, "kf = 1.3000")) << r.out;
@@ -359,33 +332,34 @@ TEST_F(AggregateGeneratorCli, WritesTheAggregateAndPrintsDfKfRg) {
 TEST_F(AggregateGeneratorCli, SameSeedSameBytesDifferentSeedDifferent) {
   for (const char* name : {"a.vtk", "b.vtk", "c.vtk"}) {
     const std::string seed = std::string(name) == "c.vtk" ? "5" : "4";
-    ASSERT_EQ(run("-n 300 --seed " + seed + " -o " + file(name)).exit_code, 0) << name;
+    ASSERT_EQ(run({"-n", "300", "--seed", seed, "-o", file(name)}).exit_code, 0) << name;
   }
   const std::string a = slurp(dir_ / "a.vtk");
   EXPECT_TRUE(a.starts_with("# vtk DataFile Version")) << a.substr(0, 100);
   EXPECT_EQ(a, slurp(dir_ / "b.vtk"));
   EXPECT_NE(a, slurp(dir_ / "c.vtk"));
   // --format beats the extension.
-  ASSERT_EQ(run("-n 30 --format xyz -o " + file("d.txt")).exit_code, 0);
+  ASSERT_EQ(run({"-n", "30", "--format", "xyz", "-o", file("d.txt")}).exit_code, 0);
   EXPECT_TRUE(slurp(dir_ / "d.txt").starts_with("x,y,z\n"));
 }
 
 TEST_F(AggregateGeneratorCli, BadOptionsExitWithTwo) {
-  const std::vector<std::pair<std::string, std::string>> cases = {
-      {"-n 1 -o " + file("x.txt"), "-n"},
-      {"-n 100 --df 3 -o " + file("x.txt"), "--df"},
-      {"-n 100 --df 1 -o " + file("x.txt"), "--df"},
-      {"-n 100 --kf 0 -o " + file("x.txt"), "--kf"},
-      {"-n 100 --kf -1.3 -o " + file("x.txt"), "--kf"},
-      {"-n 100 -R 0 -o " + file("x.txt"), "-R"},
-      {"-n 100 --format pdb -o " + file("x.txt"), "--format"},
-      {"-n 100 -o " + file("x.pdb"), ".pdb"},
-      {"-o " + file("x.txt"), "--particles"},  // CLI11: "--particles is required"
+  const std::string x = file("x.txt");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"-n", "1", "-o", x}, "-n"},
+      {{"-n", "100", "--df", "3", "-o", x}, "--df"},
+      {{"-n", "100", "--df", "1", "-o", x}, "--df"},
+      {{"-n", "100", "--kf", "0", "-o", x}, "--kf"},
+      {{"-n", "100", "--kf", "-1.3", "-o", x}, "--kf"},
+      {{"-n", "100", "-R", "0", "-o", x}, "-R"},
+      {{"-n", "100", "--format", "pdb", "-o", x}, "--format"},
+      {{"-n", "100", "-o", file("x.pdb")}, ".pdb"},
+      {{"-o", x}, "--particles"},  // CLI11: "--particles is required"
   };
   for (const auto& [args, mention] : cases) {
     const RunResult r = run(args);
-    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
-    EXPECT_TRUE(contains(r.err, mention)) << args << "\n" << r.err;
+    EXPECT_EQ(r.exit_code, 2) << joined(args) << "\n" << r.err;
+    EXPECT_TRUE(contains(r.err, mention)) << joined(args) << "\n" << r.err;
   }
   EXPECT_FALSE(fs::exists(dir_ / "x.txt"));
 }

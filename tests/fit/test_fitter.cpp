@@ -11,19 +11,15 @@
 // A_tip = 1e-18 J, plus seeded Gaussian noise of 1e-11 N: 1642 points, about
 // 20 ms per forward run. The fit configurations apply the same overrides, so
 // the model at the truth is exactly the noiseless curve.
-#include <sys/types.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -50,9 +46,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace sootfit;
+using sootfit::test::RunResult;
+using sootfit::test::run_sootfit;
 using sootfit::test::slurp;
 
-const std::string kExe = SOOTFIT_EXE;
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
 
 constexpr double kTruthSubstrate = 1e-19;  // J
@@ -60,12 +57,6 @@ constexpr double kTruthTip = 1e-18;        // J
 constexpr double kNoise = 1e-11;           // N
 constexpr std::uint64_t kNoiseSeed = 3;
 const std::map<std::string, double> kShorten = {{"protocol.final_height_m", 4.3e-8}, {"protocol.dwell_s", 1e-9}};
-
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 // The data lines of a CSV (comment lines starting with '#' dropped).
 std::vector<std::string> data_lines(const fs::path& path) {
@@ -90,9 +81,8 @@ class Fitter : public ::testing::Test {
  protected:
   // The synthetic curve, made once for the suite.
   static void SetUpTestSuite() {
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_fitter_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_.emplace("fitter");
+    dir_ = scratch_->path();
     curve_ = dir_ / "curve.csv";
 
     std::vector<io::SceneOverride> overrides;
@@ -112,10 +102,7 @@ class Fitter : public ::testing::Test {
       out << s.time_s << ',' << s.base_z_m - z0 << ',' << s.force_apparent_N + kNoise * rng.normal() << '\n';
     }
   }
-  static void TearDownTestSuite() {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
+  static void TearDownTestSuite() { scratch_.reset(); }
 
   // A fit configuration on the synthetic curve: the two Hamaker constants
   // started at x2 and x0.5 of the truth. The bounds are deliberately not
@@ -199,10 +186,12 @@ class Fitter : public ::testing::Test {
     EXPECT_NEAR(r.statistics.reduced_chi_square, 1.0, 0.15);
   }
 
+  static std::optional<test::ScratchDir> scratch_;
   static fs::path dir_;
   static fs::path curve_;
 };
 
+std::optional<test::ScratchDir> Fitter::scratch_;
 fs::path Fitter::dir_;
 fs::path Fitter::curve_;
 
@@ -211,15 +200,16 @@ fs::path Fitter::curve_;
 // gives the same data.
 TEST_F(Fitter, SynthWritesTheSameCurve) {
   const fs::path out = dir_ / "synth.csv";
-  std::string command = quoted(kExe) + " synth " + quoted(kScene);
+  std::vector<std::string> args{"synth", kScene};
   for (const auto& [key, value] : kShorten) {
     std::ostringstream v;
     v << std::setprecision(17) << value;
-    command += " --set " + key + "=" + v.str();
+    args.insert(args.end(), {"--set", key + "=" + v.str()});
   }
-  command += " --set hamaker.substrate.A_J=1e-19 --set hamaker.tip.A_J=1e-18 --noise 1e-11 --seed 3 -o " +
-             quoted(out.string()) + " >/dev/null";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  args.insert(args.end(), {"--set", "hamaker.substrate.A_J=1e-19", "--set", "hamaker.tip.A_J=1e-18", "--noise", "1e-11",
+                           "--seed", "3", "-o", out.string()});
+  const RunResult r = run_sootfit(args, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> synth = data_lines(out), ours = data_lines(curve_);
   ASSERT_EQ(synth.size(), ours.size());
   EXPECT_EQ(synth.front(), "time_s,displacement_m,force_N");
@@ -506,12 +496,10 @@ TEST_F(Fitter, CliExitsWithCode2OnAnUnknownParameter) {
   json config = base_config(json::array({{{"method", "ceres"}}}));
   config["parameters"]["contact.sliding.muu"] = {{"lower", 0.0}, {"upper", 1.0}};
   const std::string path = write_config("cli_unknown_parameter", config);
-  const fs::path err = dir_ / "cli_unknown_parameter" / "stderr.txt";
-  const std::string command = quoted(kExe) + " fit " + quoted(path) + " -q >/dev/null 2>" + quoted(err.string());
-  const int status = std::system(command.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 2);
-  EXPECT_TRUE(contains(slurp(err), "parameters.contact.sliding.muu")) << slurp(err);
+  const RunResult r = run_sootfit({"fit", path, "-q"}, dir_ / "cli_unknown_parameter");
+  ASSERT_GE(r.exit_code, 0) << "killed by a signal";
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "parameters.contact.sliding.muu")) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "cli_unknown_parameter" / "report.json"));
 }
 

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../support/scratch.hpp"
 #include "sootfit/fit/recovery.hpp"
 
 using namespace sootfit;
@@ -18,10 +19,9 @@ namespace {
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
 
 // The single-particle pull-off scene shortened to ~1600 samples (about 10 ms
-// per forward run), fitting the two Hamaker constants by Ceres.
-fs::path write_config(const std::string& name, const json& extra_parameters) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("sootfit_recovery_" + name);
-  fs::create_directories(dir);
+// per forward run), fitting the two Hamaker constants by Ceres: dir/fit.json
+// and its placeholder curve. Returns dir.
+fs::path write_config(const fs::path& dir, const json& extra_parameters) {
   json params = {{"hamaker.substrate.A_J", {{"initial", 2e-19}, {"lower", 1e-20}, {"upper", 2e-18}}},
                  {"hamaker.tip.A_J", {{"initial", 5e-19}, {"lower", 2e-19}, {"upper", 2e-17}}}};
   params.update(extra_parameters);
@@ -55,7 +55,8 @@ fit::RecoveryResult recover(const fs::path& dir, double noise, int seeds) {
 // Noiseless data: the fit lands on the truth. Target (issue): relative error
 // below 1 % for each parameter; Ceres on this smooth curve gets far closer.
 TEST(Recovery, NoiselessDataRecoversTheTruth) {
-  const fit::RecoveryResult r = recover(write_config("noiseless", json::object()), 0.0, 1);
+  const test::ScratchDir scratch("recovery");
+  const fit::RecoveryResult r = recover(write_config(scratch.path(), json::object()), 0.0, 1);
   ASSERT_EQ(r.parameters.size(), 2u);
   for (const fit::ParameterRecovery& p : r.parameters) {
     EXPECT_LT(p.relative_error, 0.01) << p.name << " fitted " << p.mean_fitted << " truth " << p.truth;
@@ -67,7 +68,8 @@ TEST(Recovery, NoiselessDataRecoversTheTruth) {
 // most seeds. With 4 seeds a coverage of 0.95 gives all four inside with
 // probability 0.81 and at least three with 0.99, so at least 3 of 4 are required.
 TEST(Recovery, NoisyDataIsCoveredByTheIntervals) {
-  const fs::path dir = write_config("noisy", json::object());
+  const test::ScratchDir scratch("recovery");
+  const fs::path dir = write_config(scratch.path(), json::object());
   const fit::RecoveryResult r = recover(dir, 1e-11, 4);
   EXPECT_EQ(r.seeds, 4);
   for (const fit::ParameterRecovery& p : r.parameters) {
@@ -87,7 +89,9 @@ TEST(Recovery, NoisyDataIsCoveredByTheIntervals) {
 // (the particle never rolls on the tip). The report says it is not
 // recoverable instead of printing a fitted value.
 TEST(Recovery, UnrecoverableParameterIsReportedAsSuch) {
-  const fs::path dir = write_config("blind", {{"tip.contact.rolling.mu", {{"initial", 0.3}, {"lower", 0.01}, {"upper", 1.0}}}});
+  const test::ScratchDir scratch("recovery");
+  const fs::path dir =
+      write_config(scratch.path(), {{"tip.contact.rolling.mu", {{"initial", 0.3}, {"lower", 0.01}, {"upper", 1.0}}}});
   const fit::RecoveryResult r = recover(dir, 1e-11, 1);
   const auto it = std::find_if(r.parameters.begin(), r.parameters.end(),
                                [](const auto& p) { return p.name == "tip.contact.rolling.mu"; });

@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -9,11 +8,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "../support/scratch.hpp"
 #include "sootfit/fit/fit_result.hpp"
 #include "sootfit/fit/report.hpp"
 
@@ -22,6 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace sootfit::fit;
+using sootfit::test::slurp;
 
 constexpr std::size_t kPoints = 50;
 constexpr std::size_t kHistory = 30;
@@ -114,13 +114,6 @@ FitResult sample_result() {
     r.history_chi_square.push_back(history_chi_square(i));
   }
   return r;
-}
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 std::set<std::string> keys_of(const json& object) {
@@ -221,19 +214,9 @@ std::vector<std::string> read_strings(hid_t file, const std::string& object, con
 
 class FitReport : public ::testing::Test {
  protected:
-  void SetUp() override {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) /
-           ("sootfit_report_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  fs::path dir_;
+  void SetUp() override { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  const sootfit::test::ScratchDir scratch_{"report"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 // report.json: exactly the stable keys, the right values, null for NaN.

@@ -4,22 +4,20 @@
 // 20 ms per forward run at the automatic dt, 20 runs), its report files, the
 // curve comparison, the command line, and the pipelines mode on a one-parameter
 // fit with one seed and small budgets (about 3 s).
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
 #include "sootfit/fit/fit_config.hpp"
 #include "sootfit/fit/study.hpp"
 
@@ -28,8 +26,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace sootfit;
+using sootfit::test::RunResult;
+using sootfit::test::run_sootfit;
+using sootfit::test::slurp;
 
-const std::string kExe = SOOTFIT_EXE;
 const std::string kScene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/single_particle_pull.json";
 const std::string kCurve = std::string(SOOTFIT_SOURCE_DIR) + "/data/curves/demo_single_particle_pull.csv";
 const std::vector<std::string> kShorten = {"protocol.final_height_m=4.3e-8", "protocol.dwell_s=1e-9"};
@@ -42,13 +42,6 @@ const std::vector<std::string> kShorten = {"protocol.final_height_m=4.3e-8", "pr
 // above that floor.
 constexpr double kEventTimingFloor = 0.002;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::string first_line(const fs::path& path) {
   std::ifstream in(path);
   std::string line;
@@ -57,17 +50,6 @@ std::string first_line(const fs::path& path) {
 }
 
 bool is_png(const fs::path& path) { return slurp(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
-
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-int run_command(const std::string& command) {
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 std::vector<const fit::FidelityRow*> rows_of(const fit::FidelityStudy& study, const std::string& knob) {
   std::vector<const fit::FidelityRow*> rows;
@@ -79,23 +61,21 @@ std::vector<const fit::FidelityRow*> rows_of(const fit::FidelityStudy& study, co
 class Study : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_study_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_.emplace("study");
+    dir_ = scratch_->path();
     fit::FidelityOptions options;
     for (const std::string& s : kShorten) options.overrides.push_back(io::SceneOverride::parse(s));
     study_ = fit::run_fidelity_study(kScene, options);
     fit::write_fidelity_report((dir_ / "fidelity").string(), study_);
   }
-  static void TearDownTestSuite() {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
+  static void TearDownTestSuite() { scratch_.reset(); }
 
+  static std::optional<sootfit::test::ScratchDir> scratch_;
   static fs::path dir_;
   static fit::FidelityStudy study_;
 };
 
+std::optional<sootfit::test::ScratchDir> Study::scratch_;
 fs::path Study::dir_;
 fit::FidelityStudy Study::study_;
 
@@ -208,18 +188,19 @@ TEST_F(Study, CurveErrorIsRelativeToThePeakOnTheReferenceAxis) {
 // The command line, with short lists: exit 0 and the three files.
 TEST_F(Study, CommandLineWritesTheFiles) {
   const fs::path out = dir_ / "cli";
-  std::string command = quoted(kExe) + " study fidelity " + quoted(kScene);
-  for (const std::string& s : kShorten) command += " --set " + s;
-  command += " --dt-fractions 0.1,0.3 --no-scene-dt --speed-factors 1,2 --cutoffs 1,0.5 --filter-steps 1,4 -q -o " +
-             quoted(out.string()) + " >/dev/null";
-  ASSERT_EQ(run_command(command), 0) << command;
+  std::vector<std::string> args{"study", "fidelity", kScene};
+  for (const std::string& s : kShorten) args.insert(args.end(), {"--set", s});
+  args.insert(args.end(), {"--dt-fractions", "0.1,0.3", "--no-scene-dt", "--speed-factors", "1,2", "--cutoffs", "1,0.5",
+                           "--filter-steps", "1,4", "-q", "-o", out.string()});
+  const RunResult r = run_sootfit(args, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(first_line(out / "study.csv"), "knob,value,wall_seconds,steps,rms_error_rel,max_error_rel");
   EXPECT_NE(slurp(out / "study.md").find("**Recommendation**"), std::string::npos);
   EXPECT_TRUE(is_png(out / "study.png"));
   // A bad override is bad input (exit 2).
-  EXPECT_EQ(run_command(quoted(kExe) + " study fidelity " + quoted(kScene) + " --set time.dt_s=-1 -q -o " +
-                        quoted((dir_ / "bad").string()) + " 2>/dev/null"),
-            2);
+  const RunResult bad =
+      run_sootfit({"study", "fidelity", kScene, "--set", "time.dt_s=-1", "-q", "-o", (dir_ / "bad").string()}, dir_);
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
 }
 
 // The pipelines mode on a tiny fit: one parameter, one seed, small budgets.

@@ -1,18 +1,15 @@
 #include "sootfit/io/aggregate_io.hpp"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "../support/scratch.hpp"
 #include "sootfit/core/errors.hpp"
 
 namespace {
@@ -23,6 +20,7 @@ using sootfit::io::AggregateFormat;
 using sootfit::io::AggregateGeometry;
 using sootfit::io::read_aggregate;
 using sootfit::io::write_aggregate;
+using sootfit::test::slurp;
 
 constexpr AggregateFormat kAllFormats[] = {AggregateFormat::Mackowski, AggregateFormat::Vtk,
                                            AggregateFormat::Xyz};
@@ -30,31 +28,12 @@ constexpr double kRadius = 14e-9;  // particle radius R, metres
 
 const std::string kDataDir = SOOTFIT_SHARED_DATA_DIR "/aggregates/";
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 class AggregateIo : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) /
-           ("sootfit_aggregate_io_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   std::string write_file(const std::string& name, const std::string& content) const {
-    std::ofstream(path(name)) << content;
+    sootfit::test::write_text(path(name), content);
     return path(name);
   }
 
@@ -77,7 +56,8 @@ class AggregateIo : public ::testing::Test {
     }
   }
 
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"aggregate_io"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 // ---------------------------------------------------------------- real files

@@ -1,15 +1,13 @@
 #include "sootfit/io/measured_curve.hpp"
 
-#include <unistd.h>
-
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "../support/scratch.hpp"
 #include "sootfit/core/errors.hpp"
 
 namespace {
@@ -31,22 +29,10 @@ void expect_values(const std::vector<double>& actual, const std::vector<double>&
 
 class MeasuredCurve : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) /
-           ("sootfit_measured_curve_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   std::string write_file(const std::string& name, const std::string& content) const {
-    std::ofstream(path(name), std::ios::binary) << content;
+    sootfit::test::write_text(path(name), content);
     return path(name);
   }
 
@@ -77,7 +63,8 @@ class MeasuredCurve : public ::testing::Test {
     }
   }
 
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"measured_curve"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 // ---------------------------------------------------------------- the sample file

@@ -3,21 +3,18 @@
 // was expected, --set overrides, and every shipped scene reads.
 #include "sootfit/io/scene_reader.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../support/scratch.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/dem/time_step.hpp"
 
@@ -28,6 +25,7 @@ using nlohmann::json;
 using sootfit::InputError;
 using sootfit::io::read_scene;
 using sootfit::io::SceneOverride;
+using sootfit::test::slurp;
 
 constexpr double kR = 14e-9;
 
@@ -60,31 +58,14 @@ int line_containing(const std::string& text, const std::string& needle) {
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
 }
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 class SceneReader : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) / ("sootfit_scene_reader_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    write_file("chain3.xyz", kChain3);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
+  void SetUp() override { write_file("chain3.xyz", kChain3); }
 
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   std::string write_file(const std::string& name, const std::string& content) const {
-    std::ofstream(path(name), std::ios::binary) << content;
+    sootfit::test::write_text(path(name), content);
     return path(name);
   }
 
@@ -118,7 +99,8 @@ class SceneReader : public ::testing::Test {
         << message << "\nexpected line " << line << " of:\n" << text_;
   }
 
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"scene_reader"};
+  const fs::path& dir_ = scratch_.path();
   std::string text_;  // the last scene written
 };
 

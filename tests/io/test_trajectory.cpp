@@ -6,11 +6,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "../support/scratch.hpp"
 #include "sootfit/io/trajectory.hpp"
 
 namespace {
@@ -18,6 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 using sootfit::io::TrajectoryInfo;
 using sootfit::io::TrajectoryWriter;
+using sootfit::test::slurp;
 
 constexpr std::size_t kParticles = 3;
 constexpr std::size_t kFrames = 5;
@@ -104,13 +105,6 @@ std::vector<int> read_ints(hid_t file, const std::string& object, const char* na
   return out;
 }
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::size_t count_of(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -119,18 +113,11 @@ std::size_t count_of(const std::string& text, const std::string& what) {
 
 class Trajectory : public ::testing::Test {
  protected:
-  void SetUp() override {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::path(::testing::TempDir()) /
-           ("sootfit_trajectory_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
   void TearDown() override {
+    // A test may leave the folder read-only; the ScratchDir then removes it.
     std::error_code ignored;
     fs::permissions(dir_, fs::perms::owner_all, ignored);
-    fs::remove_all(dir_, ignored);
   }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
@@ -142,7 +129,8 @@ class Trajectory : public ::testing::Test {
     return path(name);
   }
 
-  fs::path dir_;
+  const sootfit::test::ScratchDir scratch_{"trajectory"};
+  const fs::path& dir_ = scratch_.path();
 };
 
 // The H5MD groups, attributes and datasets hold exactly what was appended.

@@ -24,6 +24,7 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
   for (std::string& a : argv_text) argv.push_back(a.data());
   argv.push_back(nullptr);
   const std::string out = stdout_file.string(), err = stderr_file.string();
+  const std::string working_dir = options.working_dir ? options.working_dir->string() : std::string();
   rlimit file_size{}, address_space{};
   if (options.file_size_limit_bytes) file_size.rlim_cur = file_size.rlim_max = *options.file_size_limit_bytes;
   if (options.address_space_limit_bytes)
@@ -42,6 +43,7 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
     if (o < 0 || e < 0) ::_exit(126);
     ::dup2(o, 1);
     ::dup2(e, 2);
+    if (options.working_dir && ::chdir(working_dir.c_str()) != 0) ::_exit(126);
     if (options.file_size_limit_bytes) {
       ::signal(SIGXFSZ, SIG_IGN);  // kept across exec: a write past the limit fails with EFBIG
       if (::setrlimit(RLIMIT_FSIZE, &file_size) != 0) ::_exit(125);

@@ -2,8 +2,8 @@
 // Running the built sootfit executable (SOOTFIT_EXE) from a test as a child
 // process: stdout and stderr go to files, the child can get a file-size limit
 // (RLIMIT_FSIZE, with SIGXFSZ ignored, so that a write past the limit fails
-// with EFBIG as on a full disk) and a memory limit, and it can be signalled
-// and waited for with a deadline.
+// with EFBIG as on a full disk), a memory limit and a working directory of its
+// own, and it can be signalled and waited for with a deadline.
 #include <sys/types.h>
 
 #include <chrono>
@@ -18,6 +18,9 @@ namespace sootfit::test {
 struct ChildOptions {
   std::optional<std::uintmax_t> file_size_limit_bytes;      // RLIMIT_FSIZE of the child
   std::optional<std::uintmax_t> address_space_limit_bytes;  // RLIMIT_AS: a safety net for runs that must not allocate
+  // The child's working directory (relative arguments are read from there);
+  // the test's own when unset. The child exits with 126 if it cannot change to it.
+  std::optional<std::filesystem::path> working_dir;
 };
 
 // How a child ended: its exit code, or the signal that killed it.
