@@ -12,6 +12,24 @@
 #include "scratch.hpp"
 
 namespace sootfit::test {
+namespace {
+
+// AddressSanitizer reserves terabytes of address space for its shadow memory,
+// so an instrumented child cannot start under an address-space limit; the
+// limit is only a safety net, and the tests check the peak memory anyway.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
+}  // namespace
 
 Child::Child(const std::vector<std::string>& args, const std::filesystem::path& stdout_file,
              const std::filesystem::path& stderr_file, const ChildOptions& options) {
@@ -27,7 +45,8 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
   const std::string working_dir = options.working_dir ? options.working_dir->string() : std::string();
   rlimit file_size{}, address_space{};
   if (options.file_size_limit_bytes) file_size.rlim_cur = file_size.rlim_max = *options.file_size_limit_bytes;
-  if (options.address_space_limit_bytes)
+  const bool limit_address_space = options.address_space_limit_bytes && !kAddressSanitizer;
+  if (limit_address_space)
     address_space.rlim_cur = address_space.rlim_max = *options.address_space_limit_bytes;
 
   pid_ = ::fork();
@@ -48,7 +67,7 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
       ::signal(SIGXFSZ, SIG_IGN);  // kept across exec: a write past the limit fails with EFBIG
       if (::setrlimit(RLIMIT_FSIZE, &file_size) != 0) ::_exit(125);
     }
-    if (options.address_space_limit_bytes && ::setrlimit(RLIMIT_AS, &address_space) != 0) ::_exit(125);
+    if (limit_address_space && ::setrlimit(RLIMIT_AS, &address_space) != 0) ::_exit(125);
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
