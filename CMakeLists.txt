@@ -23,7 +23,7 @@ endmacro()
 sootfit_require(Eigen3 libeigen3-dev 3.4 NO_MODULE)
 sootfit_require(Ceres libceres-dev)
 sootfit_require(NLopt libnlopt-cxx-dev)
-sootfit_require(HDF5 libhdf5-dev COMPONENTS C CXX)
+sootfit_require(HDF5 libhdf5-dev COMPONENTS C)  # the C API only: no libhdf5_cpp, whose exit handler calls H5close again
 sootfit_require(GTest libgtest-dev)
 sootfit_require(nlohmann_json nlohmann-json3-dev)
 sootfit_require(CLI11 libcli11-dev CONFIG)
