@@ -68,7 +68,8 @@ if(SOOTFIT_FUZZ_READER_TESTS)
   find_package(GTest REQUIRED)
   add_executable(sootfit_reader_tests
     ${SOOTFIT_ROOT}/tests/io/test_aggregate_io.cpp ${SOOTFIT_ROOT}/tests/io/test_measured_curve.cpp
-    ${SOOTFIT_ROOT}/tests/io/test_scene_reader.cpp ${SOOTFIT_ROOT}/tests/io/test_fuzz_regressions.cpp)
+    ${SOOTFIT_ROOT}/tests/io/test_scene_reader.cpp ${SOOTFIT_ROOT}/tests/io/test_fuzz_regressions.cpp
+    ${SOOTFIT_ROOT}/tests/support/scratch.cpp)
   target_compile_definitions(sootfit_reader_tests PRIVATE
     SOOTFIT_SHARED_DATA_DIR="${SOOTFIT_ROOT}/../shared/data" SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
   target_link_options(sootfit_reader_tests PRIVATE ${SOOTFIT_FUZZ_SANITIZERS})
