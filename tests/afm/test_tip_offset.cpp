@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "sootfit/afm/experiment.hpp"
+#include "sootfit/core/errors.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
 namespace {
@@ -65,6 +66,15 @@ TEST(TipOffset, ThePushSlidesTheProbeOnlyWhenFrictionIsLow) {
     } else {
       EXPECT_NEAR(x, 0.0, 1e-11) << "mu = " << mu << ": the probe should stick (tangential spring only)";
     }
+  }
+}
+
+TEST(TipOffset, AnOffsetBeyondOneMillimetreIsAnInputErrorNamingTheKey) {
+  try {
+    sootfit::io::read_scene(kScene, {SceneOverride::parse("protocol.offset_x_m=0.002")});
+    FAIL() << "an offset of 2 mm was accepted";
+  } catch (const sootfit::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("protocol.offset_x_m"), std::string::npos) << e.what();
   }
 }
 
