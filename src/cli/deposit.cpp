@@ -201,11 +201,15 @@ int run_deposit(const DepositCliOptions& o) {
   options.max_time_s = o.max_time_s;
   if (!o.quiet) {
     options.progress = [](const afm::DepositionProgress& p) {
+      // The run may stop at rest long before the time limit: the ETA is the
+      // latest it can end.
+      const double limit_eta_s =
+          p.step > 0 ? p.wall_s * static_cast<double>(p.max_steps - p.step) / static_cast<double>(p.step) : 0.0;
       std::fprintf(stderr,
                    "deposit: step %llu (limit %llu), t = %.4g s, kinetic energy per particle %.3g J, "
-                   "%llu quiet steps, %.1f s elapsed\n",
+                   "%llu quiet steps, %.1f s elapsed, time limit reached in at most %.0f s (ETA)\n",
                    static_cast<unsigned long long>(p.step), static_cast<unsigned long long>(p.max_steps), p.time_s,
-                   p.ke_per_particle_J, static_cast<unsigned long long>(p.quiet_steps), p.wall_s);
+                   p.ke_per_particle_J, static_cast<unsigned long long>(p.quiet_steps), p.wall_s, limit_eta_s);
     };
   }
   install_stop_handlers();

@@ -2,9 +2,16 @@
 // commands of data/aggregates/README.md, run with the built executable
 // (SOOTFIT_EXE) from the repository root into a scratch folder, give the same
 // bytes as the shipped files. The four free aggregates take a fraction of a
-// second; the N = 50 deposition is 4e6 steps (about 12 s of one core).
+// second; the N = 50 deposition is 4e6 steps (about 12 s of one core). The
+// larger depositions take minutes to hours: for them the test checks what the
+// files claim (at rest on the substrate, every neck kept, and still at rest
+// when read into a scene and simulated further).
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -12,14 +19,30 @@
 
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
+#include "sootfit/dem/simulation.hpp"
+#include "sootfit/io/scene_reader.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using sootfit::test::RunResult;
 using sootfit::test::slurp;
+using NeckSet = std::set<std::pair<int, int>>;
 
 const fs::path kRoot = SOOTFIT_SOURCE_DIR;
+
+// The `particle_i,particle_j` rows of a neck CSV.
+NeckSet read_neck_csv(const fs::path& file) {
+  std::ifstream in(file);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "particle_i,particle_j") << file;
+  NeckSet necks;
+  int i = 0, j = 0;
+  char comma = 0;
+  while (in >> i >> comma >> j) necks.insert({i, j});
+  return necks;
+}
 
 class ShippedAggregates : public ::testing::Test {
  protected:
@@ -66,6 +89,55 @@ TEST_F(ShippedAggregates, DepositionN50RegeneratesBytewise) {
     for (const char* key : {"wall_seconds", "output", "necks_out"}) s->erase(key);
   EXPECT_EQ(made, shipped);
   EXPECT_TRUE(made.at("came_to_rest").get<bool>());
+}
+
+// Each shipped deposited aggregate, read into the deposition scene the way
+// data/aggregates/README.md says (the reader builds the necks again, fresh
+// springs), rests: lowest centres at z = R within 0.1 nm (the contact overlap
+// under the Hamaker load is about 4e-14 m), at least one sphere touching, the
+// reader's necks are exactly the N - 1 necks of `_necks.csv` (a spanning tree,
+// none broken), the summary says it came to rest, and 20000 more steps (1 ns)
+// move no particle by more than 0.01 nm, the rest criterion's displacement.
+TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
+  for (const int n : {50, 150, 300}) {
+    const std::string stem = "fractal_N" + std::to_string(n) + "_seed1_deposited";
+    SCOPED_TRACE(stem);
+    const fs::path folder = kRoot / "data/aggregates";
+    ASSERT_TRUE(fs::exists(folder / (stem + ".summary.json"))) << "not shipped";
+    const nlohmann::json summary = nlohmann::json::parse(slurp(folder / (stem + ".summary.json")));
+    EXPECT_TRUE(summary.at("came_to_rest").get<bool>());
+    EXPECT_EQ(summary.at("necks_initial").get<int>(), n - 1);
+    EXPECT_EQ(summary.at("necks_intact").get<int>(), n - 1);
+
+    const sootfit::afm::Scene scene = sootfit::io::read_scene(
+        (kRoot / "data/scenes/bench_deposition_N150.json").string(),
+        {{"aggregate", nlohmann::json{{"file", (folder / (stem + ".vtk")).string()}}},
+         {"initial_velocity_m_s", nlohmann::json::array({0.0, 0.0, 0.0})}});
+    const double R = scene.dem.particles.radius_m;
+    ASSERT_EQ(scene.dem.positions_m.size(), static_cast<std::size_t>(n));
+    ASSERT_TRUE(scene.dem.necks.has_value());
+    NeckSet from_reader;
+    for (const sootfit::dem::Neck& neck : scene.dem.necks->necks)
+      from_reader.insert({std::min(neck.i, neck.j), std::max(neck.i, neck.j)});
+    EXPECT_EQ(from_reader, read_neck_csv(folder / (stem + "_necks.csv")));
+    EXPECT_EQ(from_reader.size(), static_cast<std::size_t>(n - 1));
+
+    double lowest = scene.dem.positions_m.front().z();
+    int touching = 0;
+    for (const sootfit::dem::Vec3& x : scene.dem.positions_m) {
+      lowest = std::min(lowest, x.z());
+      if (x.z() - R < 1e-10) ++touching;
+    }
+    EXPECT_NEAR(lowest, R, 1e-10);
+    EXPECT_EQ(touching, summary.at("touching_substrate").get<int>());
+
+    sootfit::dem::Simulation sim(scene.dem);
+    sim.run(20000);
+    double moved = 0.0;
+    for (std::size_t i = 0; i < scene.dem.positions_m.size(); ++i)
+      moved = std::max(moved, (sim.state().x[i] - scene.dem.positions_m[i]).norm());
+    EXPECT_LT(moved, 1e-11);
+  }
 }
 
 }  // namespace
