@@ -5,13 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
-#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 
@@ -36,34 +37,41 @@ std::string fixed(double value, int digits) {
   return text;
 }
 
-int run_aggregate(const AggregateOptions& o) {
-  if (o.n < 2) throw InputError("command line", "-n", "expected at least 2 particles, got " + std::to_string(o.n));
-  if (const auto problem = limits::generator_problem(o.n)) throw InputError("command line", "-n", *problem);
-  if (!(o.df > 1.0 && o.df < 3.0))
-    throw InputError("command line", "--df", "expected a fractal dimension in (1, 3), got " + fixed(o.df, 6));
-  if (!(o.kf > 0.0) || !std::isfinite(o.kf))
-    throw InputError("command line", "--kf", "expected a positive, finite prefactor, got " + fixed(o.kf, 6));
-  if (!(o.radius_m > 0.0) || !std::isfinite(o.radius_m))
-    throw InputError("command line", "-R", "expected a positive, finite particle radius in metres");
-  const io::AggregateFormat format = o.format ? io::aggregate_format_from_string(*o.format, "command line", "--format")
-                                              : io::format_from_extension(o.out);
+// Above this N the O(N^2) correlation dimension is not computed (2e8 pairs,
+// a few seconds).
+constexpr int kMaxCorrelationParticles = 20000;
 
+int run_aggregate(const AggregateOptions& o) {
   dem::AggregateTarget target{o.n};
   target.fractal_dimension = o.df;
   target.prefactor = o.kf;
   target.radius_m = o.radius_m;
   target.seed = o.seed;
-  const dem::GeneratedAggregate aggregate = dem::generate_aggregate(target);
+  check_fractal_target(target, "-R");
+  const io::AggregateFormat format = o.format ? io::aggregate_format_from_string(*o.format, kCommandLine, "--format")
+                                              : io::format_from_extension(o.out);
+  check_output_file("-o", o.out);
+
+  const dem::GeneratedAggregate aggregate = generate_or_explain(target);
   io::write_aggregate(o.out, {aggregate.positions_m}, format, o.radius_m);
+  const double correlation_df = o.n <= kMaxCorrelationParticles
+                                    ? dem::correlation_dimension(aggregate.positions_m, o.radius_m)
+                                    : std::numeric_limits<double>::quiet_NaN();
+  const int fitted_clusters = dem::fit_fractal_parameters(aggregate.positions_m, o.radius_m, aggregate.subclusters,
+                                                          dem::default_fit_min_size(o.n))
+                                  .points;
 
   char rg[64];
   std::snprintf(rg, sizeof rg, "%.6g m", aggregate.rg_m);
   std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed(o.df, 4)
             << ", kf = " << fixed(o.kf, 4) << "\n"
             << "measured: Df = " << fixed(aggregate.fitted_df, 4) << ", kf = " << fixed(aggregate.fitted_kf, 4)
-            << " (fit of ln N vs ln(Rg/R) over the " << aggregate.subclusters.size()
-            << " sub-clusters it was built from), Rg = " << rg << " = " << fixed(aggregate.rg_m / o.radius_m, 4)
-            << " R\n"
+            << " (fit of ln N vs ln(Rg/R) over the " << fitted_clusters << " sub-clusters of at least "
+            << dem::default_fit_min_size(o.n) << " spheres it was built from: the construction's check), Rg = " << rg
+            << " = " << fixed(aggregate.rg_m / o.radius_m, 4) << " R\n"
+            << "geometry: correlation dimension " << fixed(correlation_df, 4)
+            << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction, "
+               "a few % above Df for N of a few hundred)\n"
             << "written to " << o.out << " (" << io::to_string(format) << ", coordinates in units of R = " << o.radius_m
             << " m)\n";
   return 0;
@@ -79,8 +87,10 @@ Command add_aggregate(CLI::App& app) {
   sub->add_option("-n,--particles", o->n, "Number of spheres (>= 2)")->required();
   sub->add_option("--df", o->df, "Fractal dimension Df, in (1, 3)")->capture_default_str();
   sub->add_option("--kf", o->kf, "Fractal prefactor kf (> 0)")->capture_default_str();
-  sub->add_option("-R,--radius", o->radius_m, "Sphere radius R, m")->capture_default_str();
-  sub->add_option("--seed", o->seed, "Random seed (same seed, same aggregate)")->capture_default_str();
+  sub->add_option("-R,--radius", o->radius_m,
+                  "Sphere radius R, m, from 1e-10 to 1e-2 (sets the printed Rg; the file is in units of R)")
+      ->capture_default_str();
+  non_negative(sub->add_option("--seed", o->seed, "Random seed (same seed, same aggregate)")->capture_default_str());
   sub->add_option("-o,--out", o->out, "Output file; its extension gives the format unless --format is given")
       ->required();
   sub->add_option("--format", o->format, "Output format: mackowski, vtk or xyz (coordinates in units of R)");

@@ -17,11 +17,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
-#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -58,15 +58,6 @@ struct DepositCliOptions {
   CLI::Option* kf_option = nullptr;
   CLI::Option* seed_option = nullptr;
 };
-
-const std::string kCommandLine = "command line";
-
-std::string number(double value) {
-  std::ostringstream o;
-  o.precision(6);
-  o << value;
-  return o.str();
-}
 
 // The scene's particle radius, needed before the scene is read (to generate
 // an aggregate, or to give a file's unit). A scene whose radius cannot be
@@ -108,6 +99,21 @@ dem::Vec3 parse_rotation(const std::string& text) {
   return {values[0], values[1], values[2]};
 }
 
+dem::AggregateTarget generator_target(const DepositCliOptions& o, double radius_m) {
+  dem::AggregateTarget target{o.n.value_or(0)};
+  target.fractal_dimension = o.df;
+  target.prefactor = o.kf;
+  target.radius_m = radius_m;
+  target.seed = o.seed;
+  return target;
+}
+
+// <OUT folder>/<OUT name without extension>.summary.json
+fs::path summary_path(const std::string& out) {
+  const fs::path out_path(out);
+  return out_path.parent_path() / (out_path.stem().string() + ".summary.json");
+}
+
 void check(const DepositCliOptions& o) {
   if (o.aggregate && o.n) throw InputError(kCommandLine, "--aggregate", "give either --aggregate or -n, not both");
   if (!o.n && (o.df_option->count() || o.kf_option->count() || o.seed_option->count()))
@@ -115,12 +121,7 @@ void check(const DepositCliOptions& o) {
   if (o.length_unit_m && !o.aggregate) throw InputError(kCommandLine, "--length-unit-m", "only applies to --aggregate");
   if (o.length_unit_m && (!(*o.length_unit_m > 0.0) || !std::isfinite(*o.length_unit_m)))
     throw InputError(kCommandLine, "--length-unit-m", "expected a positive, finite length in metres");
-  if (o.n && *o.n < 2) throw InputError(kCommandLine, "-n", "expected at least 2 particles, got " + std::to_string(*o.n));
-  if (const auto problem = o.n ? limits::generator_problem(*o.n) : std::nullopt) throw InputError(kCommandLine, "-n", *problem);
-  if (o.n && !(o.df > 1.0 && o.df < 3.0))
-    throw InputError(kCommandLine, "--df", "expected a fractal dimension in (1, 3), got " + number(o.df));
-  if (o.n && (!(o.kf > 0.0) || !std::isfinite(o.kf)))
-    throw InputError(kCommandLine, "--kf", "expected a positive, finite prefactor, got " + number(o.kf));
+  if (o.n) check_fractal_target(generator_target(o, 14e-9), "");
   if (o.rotation && o.rotation_seed)
     throw InputError(kCommandLine, "--rotation", "give either --rotation or --rotation-seed, not both");
   if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
@@ -134,6 +135,20 @@ void check(const DepositCliOptions& o) {
     throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number(o.rest_displacement_m));
   if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
     throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number(o.max_time_s));
+  io::format_from_extension(o.out);  // a known extension before any folder is made
+  check_output_file("-o", o.out);
+  check_output_file("-o", summary_path(o.out).string());
+  if (o.necks_out) check_output_file("--necks-out", *o.necks_out);
+}
+
+// A rest window longer than the time limit means the run can only end at
+// the limit (fine for a short look, not for a deposition): say so up front.
+// Known once the scene gives dt (0 when the simulation chooses it).
+void warn_if_rest_window_exceeds_limit(const DepositCliOptions& o, double dt_s) {
+  if (dt_s > 0.0 && static_cast<double>(o.rest_steps) * dt_s > o.max_time_s)
+    std::cerr << "warning: deposit: --rest-steps " << o.rest_steps << " steps of " << number(dt_s)
+              << " s last longer than --max-time-s " << number(o.max_time_s)
+              << " s: the run will end at the time limit, not at rest\n";
 }
 
 // Removes a temporary file when it goes out of scope.
@@ -166,12 +181,7 @@ int run_deposit(const DepositCliOptions& o) {
     source = {{"from", "file"}, {"file", *o.aggregate}, {"format", io::to_string(format)}, {"length_unit_m", unit}};
   } else if (o.n) {
     const double R = scene_radius(o.scene, overrides);
-    dem::AggregateTarget target{*o.n};
-    target.fractal_dimension = o.df;
-    target.prefactor = o.kf;
-    target.radius_m = R;
-    target.seed = o.seed;
-    const dem::GeneratedAggregate generated = dem::generate_aggregate(target);
+    const dem::GeneratedAggregate generated = generate_or_explain(generator_target(o, R));
     // In metres (unit 1, which reads back bitwise), so that the scene reader
     // sees exactly the generated centres and builds their necks.
     static int counter = 0;
@@ -185,6 +195,7 @@ int run_deposit(const DepositCliOptions& o) {
               {"measured_df", generated.fitted_df}, {"measured_kf", generated.fitted_kf}, {"rg_m", generated.rg_m}};
   }
   const afm::Scene scene = io::read_scene(o.scene, overrides);
+  warn_if_rest_window_exceeds_limit(o, scene.dem.dt_s);
   for (const std::string& w : scene.warnings) std::cerr << "warning: " << o.scene << ": " << w << "\n";
   if (!scene.dem.substrate) {
     throw InputError(o.scene, "substrate", "deposition needs a substrate to land on: the scene has no \"substrate\" block");
@@ -219,15 +230,11 @@ int run_deposit(const DepositCliOptions& o) {
   // The deposited aggregate, in units of R; what the summary reports is what
   // the file gives back when it is read.
   const double R = scene.dem.particles.radius_m;
-  const fs::path out_path(o.out);
-  if (out_path.has_parent_path()) fs::create_directories(out_path.parent_path());
   io::write_aggregate(o.out, {result.positions_m}, out_format, R);
   const std::vector<dem::Vec3> written = io::read_aggregate(o.out, out_format, R).positions_m;
   const afm::RestingStats rest = afm::resting_stats(written, R, result.substrate_z_m, options.touching_gap_m);
 
   if (o.necks_out) {
-    const fs::path necks_path(*o.necks_out);
-    if (necks_path.has_parent_path()) fs::create_directories(necks_path.parent_path());
     write_file_atomic(*o.necks_out, [&](std::ostream& out) {
       out << "particle_i,particle_j\n";
       for (const dem::PairIndex& p : result.intact_necks) out << p.first << ',' << p.second << '\n';
@@ -238,7 +245,6 @@ int run_deposit(const DepositCliOptions& o) {
   json rotation = o.rotation ? json{{"vector_rad", pairs_json({rotation_vector.x(), rotation_vector.y(), rotation_vector.z()})}}
                              : json{{"seed", options.rotation_seed}};
   rotation["quaternion_wxyz"] = pairs_json({q.w(), q.x(), q.y(), q.z()});
-  const fs::path summary_path = out_path.parent_path() / (out_path.stem().string() + ".summary.json");
   json summary = {
       {"scene", o.scene},
       {"aggregate", source},
@@ -270,11 +276,11 @@ int run_deposit(const DepositCliOptions& o) {
       {"output_length_unit_m", R},
       {"necks_out", o.necks_out ? json(*o.necks_out) : json(nullptr)},
   };
-  write_file_atomic(summary_path.string(), summary.dump(2) + "\n");
+  write_file_atomic(summary_path(o.out).string(), summary.dump(2) + "\n");
   std::cout << summary.dump(2) << "\n";
   std::cout << "deposited " << written.size() << " particles: " << (result.came_to_rest ? "at rest" : "NOT at rest")
             << " after " << result.steps << " steps (" << result.time_s << " s), " << rest.touching
-            << " touching the substrate; written to " << o.out << ", summary " << summary_path.string() << "\n";
+            << " touching the substrate; written to " << o.out << ", summary " << summary_path(o.out).string() << "\n";
   if (result.interrupted) {
     std::cerr << "deposit: interrupted at step " << result.steps << "; the outputs hold the state reached\n";
     return 130;
@@ -304,8 +310,9 @@ Command add_deposit(CLI::App& app) {
   sub->add_option("-n,--particles", o->n, "Generate a fractal aggregate of this many spheres instead (>= 2)");
   o->df_option = sub->add_option("--df", o->df, "Fractal dimension of the generated aggregate")->capture_default_str();
   o->kf_option = sub->add_option("--kf", o->kf, "Fractal prefactor of the generated aggregate")->capture_default_str();
-  o->seed_option = sub->add_option("--seed", o->seed, "Seed of the generated aggregate")->capture_default_str();
-  sub->add_option("--rotation-seed", o->rotation_seed, "Seed of the uniformly random orientation (default 1)");
+  o->seed_option =
+      non_negative(sub->add_option("--seed", o->seed, "Seed of the generated aggregate")->capture_default_str());
+  non_negative(sub->add_option("--rotation-seed", o->rotation_seed, "Seed of the uniformly random orientation (default 1)"));
   sub->add_option("--rotation", o->rotation, "Orientation as a rotation vector ax,ay,az in rad (0,0,0: as given)");
   sub->add_option("--speed", o->speed_m_s, "Initial downward speed of every particle, m/s")->capture_default_str();
   sub->add_option("--start-gap", o->start_gap_R, "Start gap under the lowest sphere, in units of R")
@@ -313,8 +320,9 @@ Command add_deposit(CLI::App& app) {
   sub->add_option("--ke-per-particle-J", o->ke_per_particle_J,
                   "At rest when the kinetic energy per particle stays below this")
       ->capture_default_str();
-  sub->add_option("--rest-steps", o->rest_steps, "... for this many consecutive steps, with a particle on the substrate")
-      ->capture_default_str();
+  non_negative(
+      sub->add_option("--rest-steps", o->rest_steps, "... for this many consecutive steps, with a particle on the substrate")
+          ->capture_default_str());
   sub->add_option("--rest-displacement-m", o->rest_displacement_m,
                   "... in which no particle moves farther than this, m")
       ->capture_default_str();

@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/afm/experiment.hpp"
 #include "sootfit/core/atomic_file.hpp"
@@ -57,7 +58,7 @@ Command add_synth(CLI::App& app) {
   sub->add_option("scene", o->scene, "Scene file")->required();
   sub->add_option("--set", o->sets, "Scene value to use: dotted.key=value (repeatable), e.g. the true parameters");
   sub->add_option("--noise", o->noise_N, "Standard deviation of the Gaussian noise added to the force, N");
-  sub->add_option("--seed", o->seed, "Seed of the noise");
+  non_negative(sub->add_option("--seed", o->seed, "Seed of the noise"));
   sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N)");
   return [sub, o]() { return sub->parsed() ? run_synth(*o) : -1; };
 }

@@ -9,6 +9,7 @@
 #include "sootfit/dem/aggregate_generator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -336,6 +337,26 @@ FractalFit fit_fractal_parameters(const std::vector<Vec3>& positions_m, double r
 
 int default_fit_min_size(int n) { return std::min(kMinPcClusterSize, (n + 1) / 2); }
 
+double correlation_dimension(const std::vector<Vec3>& positions_m, double radius_m) {
+  constexpr int kPoints = 8;
+  const double rg = radius_of_gyration(positions_m);
+  if (!(rg >= 3.0 * radius_m)) return std::numeric_limits<double>::quiet_NaN();
+  std::array<double, kPoints> r{};
+  std::array<double, kPoints> pairs_below{};  // C(r_k)
+  for (int k = 0; k < kPoints; ++k) r[k] = 3.0 * radius_m * std::pow(rg / (3.0 * radius_m), k / (kPoints - 1.0));
+  for (std::size_t i = 0; i < positions_m.size(); ++i)
+    for (std::size_t j = i + 1; j < positions_m.size(); ++j) {
+      const double d = (positions_m[i] - positions_m[j]).norm();
+      for (int k = kPoints - 1; k >= 0 && d < r[k]; --k) pairs_below[k] += 1.0;
+    }
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (int k = 0; k < kPoints; ++k) {
+    const double x = std::log(r[k]), y = std::log(pairs_below[k]);
+    sx += x, sy += y, sxx += x * x, sxy += x * y;
+  }
+  return (kPoints * sxy - sx * sy) / (kPoints * sxx - sx * sx);
+}
+
 double prefactor_for(const std::vector<Vec3>& positions_m, double radius_m, double fractal_dimension) {
   return static_cast<double>(positions_m.size()) *
          std::pow(radius_m / radius_of_gyration(positions_m), fractal_dimension);
@@ -361,7 +382,7 @@ GeneratedAggregate generate_aggregate(const AggregateTarget& target) {
     int restarts = 0;
     while (!builder.build_pc_cluster(size, cluster)) {
       if (++restarts > kPcRestarts)
-        throw std::runtime_error("aggregate (" + describe(target) + "): particle-cluster aggregation found no " +
+        throw GenerationError("aggregate (" + describe(target) + "): particle-cluster aggregation found no " +
                                  "place for a particle in a cluster of " + std::to_string(size) +
                                  " particles after " + std::to_string(kPcRestarts) +
                                  " rebuilds; try another seed or Df/kf closer to soot's 1.8/1.3");
@@ -377,7 +398,7 @@ GeneratedAggregate generate_aggregate(const AggregateTarget& target) {
     for (std::size_t k = 0; k + 1 < level.size(); k += 2) {
       const int used = builder.join_clusters(x, level[k], level[k + 1]);
       if (used <= 0)
-        throw std::runtime_error(
+        throw GenerationError(
             "aggregate (" + describe(target) + "): cluster-cluster aggregation could not join clusters of " +
             std::to_string(level[k].size()) + " and " + std::to_string(level[k + 1].size()) + " particles: " +
             (used < 0 ? std::string("no pair of their particles can touch at the distance the target Rg asks for")

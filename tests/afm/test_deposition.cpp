@@ -94,10 +94,11 @@ TEST_F(Deposition, RotationsAndRigidPlacement) {
 }
 
 // The main test: a small aggregate falls, lands and settles. Tolerances:
-// the lowest centre sits at z = R within 0.5 nm (the overlap under the Hamaker
-// load is about F/k = 1e-10 N / 1e4 N/m = 1e-14 m, far below); no neck breaks
-// (set A necks have no E_crit); and 1e4 further steps move no particle by
-// more than 0.1 nm.
+// the lowest centre sits at z = R within the contact overlap: the overlap
+// under the Hamaker load is about F/k = 1e-10 N / 1e4 N/m = 1e-14 m, and 1 pm
+// is allowed (the shipped depositions end 2-4e-14 m below R); no neck breaks
+// (set A necks have no E_crit); and 1e5 further steps (5 ns) move no particle
+// by more than 0.01 nm, the rest criterion's displacement.
 TEST_F(Deposition, RestsOnTheSubstrateKeepsItsNecksAndStaysPut) {
   const sootfit::afm::Scene scene = scene_with_generated(24, 2);
   sootfit::afm::DepositionOptions options;  // defaults: 1 m/s, rotation seed 1
@@ -113,19 +114,19 @@ TEST_F(Deposition, RestsOnTheSubstrateKeepsItsNecksAndStaysPut) {
   for (const Vec3& p : r.start_positions_m) z0 = std::min(z0, p.z());
   EXPECT_NEAR(z0, 1.1 * kR, 1e-20);
 
-  EXPECT_NEAR(r.resting.lowest_center_z_m, kR, 0.5e-9);
+  EXPECT_NEAR(r.resting.lowest_center_z_m, kR, 1e-12);
   EXPECT_GE(r.resting.touching, 1);
-  for (const Vec3& p : r.positions_m) EXPECT_GT(p.z(), kR - 0.5e-9);
+  for (const Vec3& p : r.positions_m) EXPECT_GT(p.z(), kR - 1e-12);
   EXPECT_EQ(r.initial_necks.size(), static_cast<std::size_t>(scene.neck_summary.kept));
   EXPECT_EQ(r.initial_necks.size(), 23u);  // a connected aggregate: a spanning tree
   EXPECT_EQ(r.intact_necks, r.initial_necks);
 
   const std::vector<Vec3> at_rest = r.simulation->state().x;
-  r.simulation->run(10000);
+  r.simulation->run(100000);
   double moved = 0.0;
   for (std::size_t i = 0; i < at_rest.size(); ++i)
     moved = std::max(moved, (r.simulation->state().x[i] - at_rest[i]).norm());
-  EXPECT_LT(moved, 1e-10);
+  EXPECT_LT(moved, 1e-11);
 }
 
 TEST_F(Deposition, RejectsBadOptionsAndScenesWithoutSubstrate) {
@@ -157,6 +158,10 @@ TEST_F(Deposition, SameSeedSameBytes) {
   EXPECT_EQ(slurp(dir_ / "a_necks.csv"), slurp(dir_ / "b_necks.csv"));
   EXPECT_NE(slurp(dir_ / "a.vtk"), slurp(dir_ / "c.vtk"));
   EXPECT_NE(a.err.find("did not come to rest"), std::string::npos) << a.err;  // 3 ns is too short
+  // ...and it was said up front: 200000 rest steps of 5e-14 s are 1e-8 s.
+  EXPECT_NE(a.err.find("warning: deposit: --rest-steps 200000 steps of 5e-14 s last longer than --max-time-s 3e-09 s"),
+            std::string::npos)
+      << a.err;
 
   // The summary describes the file as it reads back.
   const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "a.summary.json"));
@@ -222,6 +227,30 @@ TEST_F(Deposition, BadInputExitsWithCode2) {
   r = run_deposit({kScene, "-q", "-n", "20", "-o", (dir_ / "x.unknown").string()});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "x.vtk"));
+}
+
+// Refused before the run starts, each naming its option: an unwritable output
+// (a folder under a file) for -o and for --necks-out, a negative value of an
+// unsigned option (which would wrap round) and a generator target out of
+// reach. Nothing is written.
+TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
+  sootfit::test::write_text(dir_ / "a_file", "not a folder\n");
+  const std::string out = (dir_ / "x.vtk").string(), blocked = (dir_ / "a_file" / "y.csv").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{kScene, "-q", "-n", "20", "-o", (dir_ / "a_file" / "x.vtk").string()}, "-o: cannot create the folder"},
+      {{kScene, "-q", "-n", "20", "-o", out, "--necks-out", blocked}, "--necks-out: cannot create the folder"},
+      {{kScene, "-q", "-n", "20", "--rotation-seed", "-3", "-o", out}, "--rotation-seed"},
+      {{kScene, "-q", "-n", "20", "--seed", "-1", "-o", out}, "--seed"},
+      {{kScene, "-q", "-n", "20", "--rest-steps", "-1", "-o", out}, "--rest-steps"},
+      {{kScene, "-q", "-n", "100", "--df", "2.9", "-o", out}, "--df/--kf"},
+  };
+  for (const auto& [args, mention] : cases) {
+    const RunResult r = run_deposit(args);
+    EXPECT_EQ(r.exit_code, 2) << args.back() << "\n" << r.err;
+    EXPECT_NE(r.err.find(mention), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir_ / "x.summary.json"));
 }
 
 }  // namespace

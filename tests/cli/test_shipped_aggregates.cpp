@@ -93,10 +93,10 @@ TEST_F(ShippedAggregates, DepositionN50RegeneratesBytewise) {
 
 // Each shipped deposited aggregate, read into the deposition scene the way
 // data/aggregates/README.md says (the reader builds the necks again, fresh
-// springs), rests: lowest centres at z = R within 0.1 nm (the contact overlap
-// under the Hamaker load is about 4e-14 m), at least one sphere touching, the
+// springs), rests: lowest centres at z = R within 1 pm (the contact overlap
+// under the Hamaker load is 2-4e-14 m), the summary's count of spheres touching, the
 // reader's necks are exactly the N - 1 necks of `_necks.csv` (a spanning tree,
-// none broken), the summary says it came to rest, and 20000 more steps (1 ns)
+// none broken), the summary says it came to rest, and 1e5 more steps (5 ns)
 // move no particle by more than 0.01 nm, the rest criterion's displacement.
 TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
   for (const int n : {50, 150, 300}) {
@@ -128,11 +128,11 @@ TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
       lowest = std::min(lowest, x.z());
       if (x.z() - R < 1e-10) ++touching;
     }
-    EXPECT_NEAR(lowest, R, 1e-10);
+    EXPECT_NEAR(lowest, R, 1e-12);
     EXPECT_EQ(touching, summary.at("touching_substrate").get<int>());
 
     sootfit::dem::Simulation sim(scene.dem);
-    sim.run(20000);
+    sim.run(100000);
     double moved = 0.0;
     for (std::size_t i = 0; i < scene.dem.positions_m.size(); ++i)
       moved = std::max(moved, (sim.state().x[i] - scene.dem.positions_m[i]).norm());

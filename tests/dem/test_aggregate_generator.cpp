@@ -6,14 +6,18 @@
 //  * fitted_df / fitted_kf: the generator's own measurement, a least-squares
 //    fit of ln N_s vs ln(Rg_s/R) over the sub-clusters it was built from (PC
 //    clusters of >= 16 spheres and every CC join), Rg_s measured from the
-//    final positions. Checked per aggregate and as the mean over seeds.
+//    final positions. Checked per aggregate and as the mean over seeds. The
+//    tunable algorithm places every newcomer so that the joined cluster hits
+//    the relation, so this checks that the construction did what it claims
+//    (it comes out at the targets to 1e-6); it cannot tell whether the
+//    geometry between those clusters is fractal.
 //  * kf of the whole aggregate from the relation with the target Df,
-//    N (R/Rg)^Df, mean over seeds.
+//    N (R/Rg)^Df, mean over seeds (the same kind of check).
 //  * an independent estimate of Df from the geometry alone, which knows
-//    nothing of how the aggregate was built: the slope of ln C(r) vs ln r,
-//    C(r) the number of particle pairs closer than r, over 8 log-spaced r from
-//    3R to Rg (the correlation dimension), mean over seeds, for N = 300 and
-//    1000 (at N = 100 that range is too short to mean much).
+//    nothing of how the aggregate was built: dem::correlation_dimension, the
+//    slope of ln C(r) vs ln r, C(r) the number of particle pairs closer than
+//    r, over 8 log-spaced r from 3R to Rg, mean over seeds, for N = 100, 300
+//    and 1000; itself checked against a hand count for a straight chain.
 // Every aggregate is built once and shared by the tests (about 0.3 s in all).
 #include <gtest/gtest.h>
 
@@ -90,24 +94,6 @@ int components(const std::vector<Vec3>& x, double below, double above) {
   return count;
 }
 
-// Correlation dimension: slope of ln C(r) vs ln r over 8 log-spaced r in
-// [3R, Rg], C(r) the number of pairs closer than r.
-double correlation_dimension(const std::vector<Vec3>& x, double rg) {
-  std::vector<double> d;
-  for (std::size_t i = 0; i < x.size(); ++i)
-    for (std::size_t j = i + 1; j < x.size(); ++j) d.push_back((x[i] - x[j]).norm());
-  std::sort(d.begin(), d.end());
-  constexpr int kPoints = 8;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (int k = 0; k < kPoints; ++k) {
-    const double r = 3 * kR * std::pow(rg / (3 * kR), k / (kPoints - 1.0));
-    const double c = static_cast<double>(std::lower_bound(d.begin(), d.end(), r) - d.begin());
-    const double lx = std::log(r), ly = std::log(c);
-    sx += lx, sy += ly, sxx += lx * lx, sxy += lx * ly;
-  }
-  return (kPoints * sxy - sx * sy) / (kPoints * sxx - sx * sx);
-}
-
 bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -157,16 +143,47 @@ TEST(AggregateGenerator, FittedDfAndKfWithinFivePercentOfTargets) {
   }
 }
 
+// The measure of Df that does not come from the building hierarchy (whose
+// sub-clusters hit N = kf (Rg/R)^Df by construction, so the fit above checks
+// the construction): the correlation dimension of the centres over 3R..Rg.
+// Expected within 5 % of Df = 1.8 in the mean over the seeds; measured 1.886,
+// 1.831 and 1.809 for N = 100, 300 and 1000 (a finite-size excess, shrinking
+// with N, as the scaling range 3R..Rg widens from a factor 3.7 to 13).
 TEST(AggregateGenerator, CorrelationDimensionOfTheGeometryNearTarget) {
-  for (const int n : {300, 1000}) {
+  for (const int n : kSizes) {
     double df = 0;
-    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
-      const GeneratedAggregate& a = aggregate(n, seed);
-      df += correlation_dimension(a.positions_m, a.rg_m) / kSeeds;
-    }
+    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed)
+      df += dem::correlation_dimension(aggregate(n, seed).positions_m, kR) / kSeeds;
     std::printf("[ measured ] N = %4d, mean over %d seeds: correlation dimension over 3R..Rg %.4f\n", n, kSeeds, df);
     EXPECT_NEAR(df, kDf, 0.05 * kDf) << "N = " << n;
   }
+}
+
+// Against a count done by hand: a straight chain of N spheres 2R apart has
+// N - m pairs at distance 2mR, so C(r) = sum of (N - m) over 2mR < r; the
+// least-squares slope of ln C at the 8 radii 3R (Rg/3R)^(k/7) is computed here
+// from that sum. A chain is one-dimensional: the slope is near 1 (1.055 here:
+// at small r the count is a staircase).
+TEST(AggregateGenerator, CorrelationDimensionOfAChainMatchesTheAnalyticCount) {
+  constexpr int kN = 200;
+  std::vector<Vec3> chain;
+  for (int i = 0; i < kN; ++i) chain.emplace_back(2.0 * kR * i, 0.0, 0.0);
+  const double rg = dem::radius_of_gyration(chain);
+  EXPECT_NEAR(rg, 2.0 * kR * std::sqrt((kN * kN - 1.0) / 12.0), 1e-12 * rg);  // sum of squares of 0..N-1
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double r = 3.0 * kR * std::pow(rg / (3.0 * kR), k / 7.0);
+    double pairs = 0;
+    for (int m = 1; 2.0 * kR * m < r; ++m) pairs += kN - m;
+    const double x = std::log(r), y = std::log(pairs);
+    sx += x, sy += y, sxx += x * x, sxy += x * y;
+  }
+  const double expected = (8 * sxy - sx * sy) / (8 * sxx - sx * sx);
+  std::printf("[ expected ] chain of %d: correlation dimension %.6f\n", kN, expected);
+  EXPECT_NEAR(dem::correlation_dimension(chain, kR), expected, 1e-9);
+  EXPECT_NEAR(expected, 1.0, 0.15);
+  // Too small to have a scaling range: Rg < 3R.
+  EXPECT_TRUE(std::isnan(dem::correlation_dimension({Vec3::Zero(), Vec3(2.0 * kR, 0.0, 0.0)}, kR)));
 }
 
 TEST(AggregateGenerator, SubClustersAreTheBuildingHierarchy) {
@@ -321,6 +338,7 @@ TEST_F(AggregateGeneratorCli, WritesTheAggregateAndPrintsDfKfRg) {
   EXPECT_TRUE(contains(r.out, "Df = 1.8000")) << r.out;
   EXPECT_TRUE(contains(r.out, "kf = 1.3000")) << r.out;
   EXPECT_TRUE(contains(r.out, "Rg = ")) << r.out;
+  EXPECT_TRUE(contains(r.out, "correlation dimension 1.")) << r.out;
   const std::vector<Vec3> read =
       io::read_aggregate((dir_ / "agg.txt").string(), io::AggregateFormat::Mackowski, kR).positions_m;
   const GeneratedAggregate& a = aggregate(100, 3);
@@ -345,6 +363,7 @@ TEST_F(AggregateGeneratorCli, SameSeedSameBytesDifferentSeedDifferent) {
 
 TEST_F(AggregateGeneratorCli, BadOptionsExitWithTwo) {
   const std::string x = file("x.txt");
+  sootfit::test::write_text(dir_ / "a_file", "not a folder\n");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"-n", "1", "-o", x}, "-n"},
       {{"-n", "100", "--df", "3", "-o", x}, "--df"},
@@ -352,6 +371,11 @@ TEST_F(AggregateGeneratorCli, BadOptionsExitWithTwo) {
       {{"-n", "100", "--kf", "0", "-o", x}, "--kf"},
       {{"-n", "100", "--kf", "-1.3", "-o", x}, "--kf"},
       {{"-n", "100", "-R", "0", "-o", x}, "-R"},
+      {{"-n", "100", "-R", "1e300", "-o", x}, "-R"},      // Rg would overflow
+      {{"-n", "100", "-R", "1e-310", "-o", x}, "-R"},     // Rg would underflow
+      {{"-n", "100", "--seed", "-1", "-o", x}, "--seed"},  // would wrap to 2^64 - 1
+      {{"-n", "100", "--df", "2.9", "-o", x}, "--df/--kf"},  // in (1, 3) but out of the algorithm's reach
+      {{"-n", "100", "-o", file("a_file/x.txt")}, "-o"},   // its folder would be under a file
       {{"-n", "100", "--format", "pdb", "-o", x}, "--format"},
       {{"-n", "100", "-o", file("x.pdb")}, ".pdb"},
       {{"-o", x}, "--particles"},  // CLI11: "--particles is required"

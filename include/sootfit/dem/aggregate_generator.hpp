@@ -28,6 +28,7 @@
 // the same mass, Rg^2 = (1/N) sum |x_i - x_cm|^2 (no 3/5 R^2 term for the
 // spheres' own size).
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "sootfit/dem/particles.hpp"
@@ -66,10 +67,16 @@ struct GeneratedAggregate {
   std::vector<SubCluster> subclusters;
 };
 
+// No placement was found within the bounded number of attempts: the target
+// Df/kf is out of this algorithm's reach for that N and seed (the message
+// says where it failed).
+struct GenerationError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // Builds one aggregate. Same target (seed included), same positions, bitwise.
 // Throws std::invalid_argument for a bad target (n < 2, Df outside (1, 3),
-// kf or R not positive and finite), std::runtime_error when no placement was
-// found within the bounded number of attempts (the message says where).
+// kf or R not positive and finite), GenerationError when it cannot be built.
 GeneratedAggregate generate_aggregate(const AggregateTarget& target);
 
 // Radius of gyration of the centres positions[begin, end) (equal masses).
@@ -89,6 +96,15 @@ FractalFit fit_fractal_parameters(const std::vector<Vec3>& positions_m, double r
 // (three spheres have 1.155 R <= Rg <= 1.633 R), so the first PC steps may
 // miss it; the steps after them, using the measured Rg, return to it.
 int default_fit_min_size(int n);
+
+// Correlation dimension of the geometry, a measure of Df independent of how
+// the aggregate was built: the slope of ln C(r) against ln r, C(r) the number
+// of centre pairs closer than r, fitted at 8 log-spaced r from 3R to Rg (below
+// 3R the count is that of touching neighbours, above Rg the finite size cuts it
+// off). O(N^2) time, O(1) memory. NaN when Rg < 3R (too small an aggregate).
+// The generated soot aggregates (Df 1.8) give 1.89, 1.83 and 1.81 for N = 100,
+// 300, 1000 (mean of 5 seeds): a finite-size excess that shrinks with N.
+double correlation_dimension(const std::vector<Vec3>& positions_m, double radius_m);
 
 // Prefactor of a single aggregate for a given Df, from the relation itself:
 // kf = N (R / Rg)^Df.

@@ -1,0 +1,36 @@
+#pragma once
+// Checks of command-line values shared by the subcommands: each failure is an
+// InputError that names the option and says what is expected (exit code 2).
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "sootfit/dem/aggregate_generator.hpp"
+
+namespace sootfit::cli {
+
+// The "file" that command-line errors name.
+inline const std::string kCommandLine = "command line";
+
+// "1e-09", "0.3": a value as the user would type it, for messages.
+std::string number(double value);
+
+// Refuses a leading minus sign on an option read into an unsigned integer
+// (which would otherwise wrap round to a huge value). Returns the option.
+CLI::Option* non_negative(CLI::Option* option);
+
+// A fractal target within what the generator accepts: N from 2 up to the
+// resource limit (-n), Df in (1, 3) (--df), kf positive (--kf), R in
+// [1e-10, 1e-2] m (-R, when radius_option is not empty).
+void check_fractal_target(const dem::AggregateTarget& target, const std::string& radius_option);
+
+// generate_aggregate, with a target it cannot reach reported as bad input
+// naming --df/--kf.
+dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target);
+
+// Before any work is done: creates the folder of an output file and checks
+// that a file can be created in it, so that a long run does not end in an
+// unwritable path. Throws InputError naming the option and the path.
+void check_output_file(const std::string& option, const std::string& path);
+
+}  // namespace sootfit::cli
