@@ -107,6 +107,12 @@ int JsonSource::line_of(const std::string& dotted_key) const {
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(found), '\n'));
 }
 
+bool JsonSource::was_set_elsewhere(const std::string& dotted_key) const {
+  for (const std::string& k : set_elsewhere)
+    if (dotted_key == k || dotted_key.starts_with(k + ".")) return true;
+  return false;
+}
+
 json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& source) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the file for reading");
@@ -138,9 +144,12 @@ std::string JsonObject::key_path(const std::string& key) const { return path_.em
 
 InputError JsonObject::error(const std::string& key, const std::string& problem) const {
   const std::string dotted = key_path(key);
-  const int line = source_->line_of(dotted);
   std::string where = "key '" + dotted + "'";
-  if (line > 0) where += " (line " + std::to_string(line) + ")";
+  if (source_->was_set_elsewhere(dotted)) {
+    where += " (given on the command line)";
+  } else if (const int line = source_->line_of(dotted); line > 0) {
+    where += " (line " + std::to_string(line) + ")";
+  }
   return InputError(source_->file, where, problem);
 }
 

@@ -68,8 +68,12 @@ const json* find_dotted(const json& document, const std::string& dotted_key) {
 afm::Scene read_scene(const std::string& path, const std::vector<SceneOverride>& overrides) {
   std::shared_ptr<JsonSource> source;
   json document = parse_json_file(path, source);
-  for (const SceneOverride& o : overrides) set_dotted(document, o.key, o.value, path);
-  return read_scene_json(document, path, source->text);
+  std::vector<std::string> set_keys;
+  for (const SceneOverride& o : overrides) {
+    set_dotted(document, o.key, o.value, path);
+    set_keys.push_back(o.key);
+  }
+  return read_scene_json(document, path, source->text, set_keys);
 }
 
 namespace {
@@ -219,8 +223,9 @@ void read_cantilever(const JsonObject& c, afm::Scene& scene) {
 
 }  // namespace
 
-afm::Scene read_scene_json(const json& document, const std::string& path, const std::string& text) {
-  auto source = std::make_shared<const JsonSource>(JsonSource{path, text});
+afm::Scene read_scene_json(const json& document, const std::string& path, const std::string& text,
+                           const std::vector<std::string>& set_elsewhere) {
+  auto source = std::make_shared<const JsonSource>(JsonSource{path, text, set_elsewhere});
   const JsonObject root(document, source, "");
   afm::Scene scene;
   scene.path = path;

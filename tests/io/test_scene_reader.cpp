@@ -637,12 +637,25 @@ TEST_F(SceneReader, OverrideWithATypoIsAnUnknownKey) {
   const std::string top = error_of(minimal_scene(), {SceneOverride::parse("sed=3")});
   EXPECT_TRUE(contains(top, "key 'sed'")) << top;
   EXPECT_TRUE(contains(top, "unknown key")) << top;
+  // The key is not in the file, so the message gives no line of it (the
+  // parent's line would point at the wrong place) but says where it came from.
+  EXPECT_TRUE(contains(m, "key 'contact.sliding.muu' (given on the command line)")) << m;
+  EXPECT_FALSE(contains(m, "(line ")) << m;
 }
 
 TEST_F(SceneReader, OverrideWithABadValueIsChecked) {
   const std::string m = error_of(minimal_scene(), {SceneOverride::parse("necks.keep_fraction=1.5")});
-  EXPECT_TRUE(contains(m, "key 'necks.keep_fraction'")) << m;
+  EXPECT_TRUE(contains(m, "key 'necks.keep_fraction' (given on the command line)")) << m;
   EXPECT_TRUE(contains(m, "in [0, 1]")) << m;
+  // An error below a key replaced as a whole block is the command line's too;
+  // one in a key the override did not touch keeps its line.
+  const std::string below =
+      error_of(minimal_scene(), {{"contact", json{{"normal", {{"k_N_m", -1.0}, {"gamma_kg_s", 5e-9}}}}}});
+  EXPECT_TRUE(contains(below, "key 'contact.normal.k_N_m' (given on the command line)")) << below;
+  json bad_file = minimal_scene();
+  bad_file["particles"]["radius_m"] = 0.0;
+  const std::string from_file = error_of(bad_file, {SceneOverride::parse("seed=3")});
+  EXPECT_TRUE(contains(from_file, "key 'particles.radius_m' (line ")) << from_file;
 }
 
 TEST_F(SceneReader, OverrideThroughANonObject) {

@@ -30,11 +30,15 @@ struct Range {
   std::string describe() const;
 };
 
-// The text of the file, for finding the line of a key.
+// The text of the file, for finding the line of a key, and the keys whose
+// values came from elsewhere (the command line: --set, or a deposit option
+// such as --aggregate), which have no line.
 struct JsonSource {
   std::string file;
   std::string text;
+  std::vector<std::string> set_elsewhere;  // dotted keys; a key below one of them counts too
   int line_of(const std::string& dotted_key) const;
+  bool was_set_elsewhere(const std::string& dotted_key) const;
 };
 
 // Parses a whole JSON file; syntax errors name the line and column.
