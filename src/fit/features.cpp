@@ -5,15 +5,74 @@
 
 namespace sootfit::fit {
 
-const std::vector<std::string>& feature_names() {
-  static const std::vector<std::string> names = {"max_compression_force_N", "max_pull_force_N",
-                                                 "rupture_count",           "mean_rupture_drop_N",
-                                                 "work_of_detachment_J",    "detachment_distance_m"};
-  return names;
+namespace {
+
+// The name of one feature on a displacement axis and on a time axis.
+struct AxisNames {
+  std::string displacement;
+  std::string time;
+};
+
+const std::vector<AxisNames>& name_table() {
+  static const std::vector<AxisNames> table = {{"max_compression_force_N", "max_compression_force_N"},
+                                               {"max_pull_force_N", "max_pull_force_N"},
+                                               {"rupture_count", "rupture_count"},
+                                               {"mean_rupture_drop_N", "mean_rupture_drop_N"},
+                                               {"work_of_detachment_J", "impulse_of_detachment_N_s"},
+                                               {"detachment_distance_m", "detachment_duration_s"}};
+  return table;
+}
+
+const std::string& name_on(AxisMapping axis, const AxisNames& names) {
+  return axis == AxisMapping::Time ? names.time : names.displacement;
+}
+
+std::vector<std::string> names_on(AxisMapping axis) {
+  std::vector<std::string> out;
+  for (const AxisNames& names : name_table()) out.push_back(name_on(axis, names));
+  return out;
+}
+
+// Integral of the pull force max(-f, 0) over the axis, by trapezoids.
+double pull_integral(const std::vector<double>& x, const std::vector<double>& f) {
+  double sum = 0.0;
+  for (std::size_t i = 1; i < f.size(); ++i) {
+    sum += 0.5 * (std::max(-f[i], 0.0) + std::max(-f[i - 1], 0.0)) * std::abs(x[i] - x[i - 1]);
+  }
+  return sum;
+}
+
+// Axis span from the first pulling point to the last one pulling harder than the threshold.
+double detachment_span(const std::vector<double>& x, const std::vector<double>& f, double threshold) {
+  double first = 0.0, last = 0.0;
+  bool pulling = false;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if (!pulling && f[i] < 0.0) {
+      pulling = true;
+      first = last = x[i];
+    }
+    if (pulling && -f[i] > threshold) last = x[i];
+  }
+  return std::abs(last - first);
+}
+
+}  // namespace
+
+const std::vector<std::string>& feature_names(AxisMapping axis) {
+  static const std::vector<std::string> displacement = names_on(AxisMapping::Displacement);
+  static const std::vector<std::string> time = names_on(AxisMapping::Time);
+  return axis == AxisMapping::Time ? time : displacement;
+}
+
+std::string feature_name_on(AxisMapping axis, const std::string& name) {
+  for (const AxisNames& names : name_table()) {
+    if (names.displacement == name || names.time == name) return name_on(axis, names);
+  }
+  return "";
 }
 
 std::map<std::string, double> curve_features(const std::vector<double>& x, const std::vector<double>& f,
-                                             double threshold) {
+                                             double threshold, AxisMapping mapping) {
   std::map<std::string, double> out;
   const std::size_t n = f.size();
   out["max_compression_force_N"] = n ? std::max(0.0, *std::max_element(f.begin(), f.end())) : 0.0;
@@ -36,22 +95,9 @@ std::map<std::string, double> curve_features(const std::vector<double>& x, const
   out["rupture_count"] = ruptures;
   out["mean_rupture_drop_N"] = ruptures ? drop_sum / ruptures : 0.0;
 
-  double work = 0.0;
-  for (std::size_t i = 1; i < n; ++i) {
-    work += 0.5 * (std::max(-f[i], 0.0) + std::max(-f[i - 1], 0.0)) * std::abs(x[i] - x[i - 1]);
-  }
-  out["work_of_detachment_J"] = work;
-
-  double first = 0.0, last = 0.0;
-  bool pulling = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!pulling && f[i] < 0.0) {
-      pulling = true;
-      first = last = x[i];
-    }
-    if (pulling && -f[i] > threshold) last = x[i];
-  }
-  out["detachment_distance_m"] = std::abs(last - first);
+  // One computation on either axis; the names say what it holds there.
+  out[feature_name_on(mapping, "work_of_detachment_J")] = pull_integral(x, f);
+  out[feature_name_on(mapping, "detachment_distance_m")] = detachment_span(x, f, threshold);
   return out;
 }
 
@@ -61,7 +107,17 @@ double default_feature_sigma(const std::string& name, double measured, double no
   if (name == "max_compression_force_N" || name == "max_pull_force_N") return std::max(2.0 * noise, 0.05 * m);
   if (name == "mean_rupture_drop_N") return std::max(2.0 * noise, 0.1 * m);
   if (name == "work_of_detachment_J") return std::max(0.1 * m, 1e-21);
-  return std::max(0.05 * m, 1e-9);  // detachment distance
+  if (name == "detachment_distance_m") return std::max(0.05 * m, 1e-9);
+  // The floors on a time axis. The time-axis curves sootfit fits are its own
+  // simulations: sampled every 1.6e-11 s (data/curves/README.md) to 6e-11 s
+  // (the published run), with detachments of about 1e-8 s and impulses of
+  // about 1e-18 N s. A duration is not resolved more finely than a few
+  // samples: 1e-10 s, which is also 0.025-2 nm of travel at the scenes' tip
+  // speeds (0.25-20 m/s), the order of the 1 nm floor of the distance. The
+  // impulse floor is those curves' noise level, 1e-11 N, over that time:
+  // 1e-21 N s.
+  if (name == "impulse_of_detachment_N_s") return std::max(0.1 * m, 1e-21);
+  return std::max(0.05 * m, 1e-10);  // detachment duration
 }
 
 }  // namespace sootfit::fit

@@ -107,6 +107,89 @@ FitParameter read_parameter(const JsonObject& params, const std::string& name, c
   return f;
 }
 
+std::string axis_text(AxisMapping axis) { return axis == AxisMapping::Time ? "time" : "displacement"; }
+
+// The axes the curves are mapped on, each once.
+std::vector<AxisMapping> curve_axes(const std::vector<CurveSpec>& curves) {
+  std::vector<AxisMapping> axes;
+  for (const CurveSpec& c : curves) {
+    if (std::find(axes.begin(), axes.end(), c.axis) == axes.end()) axes.push_back(c.axis);
+  }
+  return axes;
+}
+
+// `name` must be a feature on the axis of some curve. Two features have a
+// name on each axis (features.hpp); one named as on the other axis is refused
+// with its name on this one.
+void check_feature_name(const JsonObject& where, const std::string& key, const std::string& name,
+                        const std::vector<AxisMapping>& axes) {
+  for (AxisMapping axis : axes) {
+    if (feature_name_on(axis, name) == name) return;
+  }
+  if (feature_name_on(axes.front(), name).empty()) {
+    std::vector<std::string> known;
+    for (AxisMapping axis : axes) {
+      for (const std::string& k : feature_names(axis)) {
+        if (std::find(known.begin(), known.end(), k) == known.end()) known.push_back(k);
+      }
+    }
+    std::string list;
+    for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+    throw where.error(key, "unknown feature " + name + "; known: " + list);
+  }
+  // A feature, but not on any curve's axis: then all curves are on the other axis.
+  const AxisMapping axis = axes.front();
+  const AxisMapping other = axis == AxisMapping::Time ? AxisMapping::Displacement : AxisMapping::Time;
+  throw where.error(key, "on a " + axis_text(axis) + " axis this feature is " + feature_name_on(axis, name) + " (" +
+                             name + " is its name on a " + axis_text(other) + " axis)");
+}
+
+// With curves on both axes, a feature whose name follows the axis is listed
+// under both names: each curve is compared by the names of its axis.
+void check_names_of_every_axis(const JsonObject& r, const std::vector<std::string>& features,
+                               const std::vector<CurveSpec>& curves) {
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    for (const std::string& name : features) {
+      const std::string here = feature_name_on(curves[k].axis, name);
+      if (std::find(features.begin(), features.end(), here) != features.end()) continue;
+      throw r.error("features", "curve " + std::to_string(k) + " is on a " + axis_text(curves[k].axis) +
+                                    " axis, where the feature " + name + " is " + here +
+                                    ": list that name too (each curve uses the names of its axis)");
+    }
+  }
+}
+
+std::vector<std::string> read_feature_list(const JsonObject& r, const std::vector<CurveSpec>& curves) {
+  const json& f = r.value("features");
+  if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
+  std::vector<std::string> features;
+  for (const auto& name : f) {
+    const std::string n = name.is_string() ? name.get<std::string>() : name.dump();
+    check_feature_name(r, "features", n, curve_axes(curves));
+    features.push_back(n);
+  }
+  check_names_of_every_axis(r, features, curves);
+  return features;
+}
+
+ResidualSpec read_residual(const JsonObject& r, const std::vector<CurveSpec>& curves) {
+  ResidualSpec res;
+  res.kind = r.string("kind", {"pointwise", "features"}) == "features" ? ResidualKind::Features : ResidualKind::Pointwise;
+  if (res.kind == ResidualKind::Features) res.features = read_feature_list(r, curves);
+  if (r.has("feature_sigmas")) {
+    const JsonObject fs = r.object("feature_sigmas");
+    for (const auto& [name, v] : r.value("feature_sigmas").items()) {
+      check_feature_name(fs, name, name, curve_axes(curves));
+      res.feature_sigmas[name] = fs.number(name, Range::positive());
+    }
+  }
+  res.rupture_threshold_N = r.number_or("rupture_threshold_N", 0.0, Range::non_negative());
+  res.loss = r.string_or("loss", "none", {"none", "huber", "cauchy", "soft_l1"});
+  res.loss_scale = r.number_or("loss_scale", 1.0, Range::positive());
+  r.finish();
+  return res;
+}
+
 StageSpec read_stage(const JsonObject& s) {
   StageSpec st;
   std::vector<std::string> methods = nlopt_method_names();
@@ -163,35 +246,7 @@ FitConfig read_fit_config(const std::string& path) {
   }
   if (config.parameters.size() == 0) throw root.error("parameters", "no parameter to fit");
 
-  const JsonObject r = root.object("residual");
-  ResidualSpec& res = config.residual;
-  res.kind = r.string("kind", {"pointwise", "features"}) == "features" ? ResidualKind::Features : ResidualKind::Pointwise;
-  if (res.kind == ResidualKind::Features) {
-    const json& f = r.value("features");
-    if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
-    const std::vector<std::string>& known = feature_names();
-    for (const auto& name : f) {
-      const std::string n = name.is_string() ? name.get<std::string>() : name.dump();
-      if (std::find(known.begin(), known.end(), n) == known.end()) {
-        std::string list;
-        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-        throw r.error("features", "unknown feature " + n + "; known: " + list);
-      }
-      res.features.push_back(n);
-    }
-  }
-  if (r.has("feature_sigmas")) {
-    const JsonObject fs = r.object("feature_sigmas");
-    for (const auto& [name, v] : r.value("feature_sigmas").items()) {
-      const auto& known = feature_names();
-      if (std::find(known.begin(), known.end(), name) == known.end()) throw fs.error(name, "not a feature name");
-      res.feature_sigmas[name] = fs.number(name, Range::positive());
-    }
-  }
-  res.rupture_threshold_N = r.number_or("rupture_threshold_N", 0.0, Range::non_negative());
-  res.loss = r.string_or("loss", "none", {"none", "huber", "cauchy", "soft_l1"});
-  res.loss_scale = r.number_or("loss_scale", 1.0, Range::positive());
-  r.finish();
+  config.residual = read_residual(root.object("residual"), config.curves);
 
   const JsonObject opt = root.object("optimizer");
   const json& stages = opt.value("pipeline");

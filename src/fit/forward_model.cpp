@@ -70,6 +70,16 @@ SimulatedAxis ascending(SimulatedAxis s) {
   return s;
 }
 
+// The listed features that are named as on `axis`, in the listed order (the
+// configuration lists both names of a feature when its curves are on both axes).
+std::vector<std::string> features_on(AxisMapping axis, const std::vector<std::string>& listed) {
+  std::vector<std::string> out;
+  for (const std::string& name : listed) {
+    if (feature_name_on(axis, name) == name) out.push_back(name);
+  }
+  return out;
+}
+
 PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   io::CurveReadOptions options;
   options.axis_column = spec.axis_column;
@@ -107,8 +117,9 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   }
   p.rupture_threshold_N = residual.rupture_threshold_N > 0 ? residual.rupture_threshold_N : 5.0 * p.sigma_N;
   if (residual.kind == ResidualKind::Features) {
-    const auto all = curve_features(p.axis, p.force_N, p.rupture_threshold_N);
-    for (const std::string& name : residual.features) {
+    const auto all = curve_features(p.axis, p.force_N, p.rupture_threshold_N, spec.axis);
+    p.residual_features = features_on(spec.axis, residual.features);
+    for (const std::string& name : p.residual_features) {
       p.features[name] = all.at(name);
       const auto given = residual.feature_sigmas.find(name);
       p.feature_sigma[name] =
@@ -125,7 +136,7 @@ ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
 }
 
 std::size_t ForwardModel::residual_count(std::size_t k) const {
-  return config_.residual.kind == ResidualKind::Features ? config_.residual.features.size() : curves_[k].axis.size();
+  return config_.residual.kind == ResidualKind::Features ? curves_[k].residual_features.size() : curves_[k].axis.size();
 }
 
 afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
@@ -156,7 +167,7 @@ ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, c
     model.force_N.push_back(interpolate(sim.axis, sim.force_N, at));
   }
   if (config_.residual.kind == ResidualKind::Features) {
-    model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N);
+    model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N, c.spec.axis);
   }
   return model;
 }
@@ -165,8 +176,8 @@ Eigen::VectorXd ForwardModel::residuals(std::size_t k, const ModelCurve& model) 
   const PreparedCurve& c = curves_[k];
   Eigen::VectorXd r(static_cast<Eigen::Index>(residual_count(k)));
   if (config_.residual.kind == ResidualKind::Features) {
-    for (std::size_t i = 0; i < config_.residual.features.size(); ++i) {
-      const std::string& name = config_.residual.features[i];
+    for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
+      const std::string& name = c.residual_features[i];
       r[static_cast<Eigen::Index>(i)] = (model.features.at(name) - c.features.at(name)) / c.feature_sigma.at(name);
     }
   } else {
@@ -194,9 +205,10 @@ CurveComparison ForwardModel::comparison(std::size_t k, const ModelCurve& model)
 std::vector<FeatureComparison> ForwardModel::feature_comparison(std::size_t k, const ModelCurve& model) const {
   const PreparedCurve& c = curves_[k];
   std::vector<FeatureComparison> out;
-  const auto fitted = model.features.empty() ? curve_features(c.axis, model.force_N, c.rupture_threshold_N) : model.features;
-  const auto measured = curve_features(c.axis, c.force_N, c.rupture_threshold_N);
-  for (const std::string& name : feature_names()) {
+  const auto fitted =
+      model.features.empty() ? curve_features(c.axis, model.force_N, c.rupture_threshold_N, c.spec.axis) : model.features;
+  const auto measured = curve_features(c.axis, c.force_N, c.rupture_threshold_N, c.spec.axis);
+  for (const std::string& name : feature_names(c.spec.axis)) {
     const auto s = c.feature_sigma.find(name);
     out.push_back({c.spec.file, name, measured.at(name), fitted.at(name),
                    s != c.feature_sigma.end() ? s->second : default_feature_sigma(name, measured.at(name), c.sigma_N)});

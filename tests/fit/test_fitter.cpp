@@ -11,6 +11,7 @@
 // A_tip = 1e-18 J, plus seeded Gaussian noise of 1e-11 N: 1642 points, about
 // 20 ms per forward run. The fit configurations apply the same overrides, so
 // the model at the truth is exactly the noiseless curve.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -491,6 +492,118 @@ TEST_F(Fitter, RejectsAnUnknownFeatureName) {
   EXPECT_TRUE(contains(message, "max_pull_force_N")) << "the known names are listed: " << message;
 }
 
+// On a time axis the integral of the pull force over the axis is an impulse
+// (N s) and the span of the detachment a duration (s), so those features are
+// impulse_of_detachment_N_s and detachment_duration_s there. The
+// displacement names are refused on a time axis, in feature_sigmas and in
+// features, with the name the feature has on that axis.
+TEST_F(Fitter, RejectsADisplacementFeatureNameOnATimeAxis) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["residual"] = {{"kind", "features"},
+                        {"features", {"max_pull_force_N", "impulse_of_detachment_N_s"}},
+                        {"feature_sigmas", {{"work_of_detachment_J", 1e-19}}}};
+  std::string message = config_error("time_axis_sigma", config);
+  EXPECT_TRUE(contains(message, (dir_ / "time_axis_sigma" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "residual.feature_sigmas.work_of_detachment_J")) << message;
+  EXPECT_TRUE(contains(message, "on a time axis this feature is impulse_of_detachment_N_s")) << message;
+
+  config["residual"] = {{"kind", "features"}, {"features", {"max_pull_force_N", "detachment_distance_m"}}};
+  message = config_error("time_axis_feature", config);
+  EXPECT_TRUE(contains(message, (dir_ / "time_axis_feature" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "residual.features")) << message;
+  EXPECT_TRUE(contains(message, "on a time axis this feature is detachment_duration_s")) << message;
+}
+
+// And conversely: the time names are refused on a displacement axis.
+TEST_F(Fitter, RejectsATimeFeatureNameOnADisplacementAxis) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0] = {{"file", "../curve.csv"}, {"axis", "displacement"}, {"noise_N", kNoise}};
+  config["residual"] = {{"kind", "features"},
+                        {"features", {"detachment_distance_m"}},
+                        {"feature_sigmas", {{"detachment_duration_s", 1e-9}}}};
+  std::string message = config_error("displacement_axis_sigma", config);
+  EXPECT_TRUE(contains(message, (dir_ / "displacement_axis_sigma" / "fit.json").string())) << message;
+  EXPECT_TRUE(contains(message, "residual.feature_sigmas.detachment_duration_s")) << message;
+  EXPECT_TRUE(contains(message, "on a displacement axis this feature is detachment_distance_m")) << message;
+
+  config["residual"] = {{"kind", "features"}, {"features", {"impulse_of_detachment_N_s"}}};
+  message = config_error("displacement_axis_feature", config);
+  EXPECT_TRUE(contains(message, "residual.features")) << message;
+  EXPECT_TRUE(contains(message, "on a displacement axis this feature is work_of_detachment_J")) << message;
+}
+
+// With curves on both axes a feature whose name follows the axis is listed
+// under both names, and each curve is compared by the names of its axis
+// (one residual each here). Listing one name only is refused, naming the
+// curve and the missing name. The displacement curve is a short monotonic
+// table: the forward model reads it, nothing is simulated.
+TEST_F(Fitter, CurvesOnBothAxesUseTheNamesOfTheirAxis) {
+  std::ofstream(dir_ / "displacement.csv") << "displacement_m,force_N\n0,0\n1e-9,-1e-10\n2e-9,-2e-10\n3e-9,0\n";
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"].push_back({{"file", "../displacement.csv"}, {"axis", "displacement"}, {"noise_N", kNoise}});
+  config["residual"] = {{"kind", "features"}, {"features", {"work_of_detachment_J"}}};
+  const std::string message = config_error("both_axes_one_name", config);
+  EXPECT_TRUE(contains(message, "residual.features")) << message;
+  EXPECT_TRUE(contains(message, "curve 0 is on a time axis")) << message;
+  EXPECT_TRUE(contains(message, "impulse_of_detachment_N_s")) << message;
+
+  config["residual"]["features"] = {"work_of_detachment_J", "impulse_of_detachment_N_s"};
+  const fit::FitConfig c = fit::read_fit_config(write_config("both_axes", config));
+  const fit::ForwardModel model(c);
+  EXPECT_EQ(model.curve(0).residual_features, std::vector<std::string>{"impulse_of_detachment_N_s"});
+  EXPECT_EQ(model.curve(1).residual_features, std::vector<std::string>{"work_of_detachment_J"});
+  EXPECT_EQ(model.residual_count(0), 1u);
+  EXPECT_EQ(model.residual_count(1), 1u);
+  // Trapezoids of the pull 0, 0.1, 0.2, 0 nN over 1 nm steps: (0.05 + 0.15 + 0.1) nN x 1 nm.
+  EXPECT_NEAR(model.curve(1).features.at("work_of_detachment_J"), 3e-19, 1e-30);
+}
+
+// A feature fit of the synthetic pull-off curve on its time axis, run by
+// `sootfit fit` (4 BOBYQA runs, no covariance): every report lists the
+// features under their time names, and the displacement names appear
+// nowhere. The impulse has its given scale, the duration its default one.
+// report.h5 stores the names as variable-length strings, whose bytes are
+// in the file as they are, so the file's bytes are searched.
+TEST_F(Fitter, FeatureFitOnATimeAxisReportsTheTimeNames) {
+  json config = base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 4}}}));
+  config["residual"] = {{"kind", "features"},
+                        {"features", {"max_pull_force_N", "impulse_of_detachment_N_s", "detachment_duration_s"}},
+                        {"feature_sigmas", {{"impulse_of_detachment_N_s", 1e-19}}}};
+  config["optimizer"]["covariance"] = false;
+  const std::string path = write_config("time_features", config);
+  const fs::path folder = dir_ / "time_features";
+  const RunResult r = run_sootfit({"fit", path, "-q"}, folder);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4) << "exit code " << r.exit_code << ": " << r.err;
+
+  const json report = json::parse(slurp(folder / "report.json"));
+  EXPECT_EQ(report.at("statistics").at("n_data"), 3);
+  std::map<std::string, json> features;
+  for (const json& f : report.at("features")) features[f.at("name").get<std::string>()] = f;
+  std::vector<std::string> names;
+  for (const auto& [name, f] : features) names.push_back(name);
+  std::vector<std::string> expected = fit::feature_names(fit::AxisMapping::Time);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(names, expected);
+  ASSERT_TRUE(features.count("impulse_of_detachment_N_s") && features.count("detachment_duration_s"));
+  EXPECT_EQ(features.at("impulse_of_detachment_N_s").at("sigma"), 1e-19);
+  const double duration = features.at("detachment_duration_s").at("measured").get<double>();
+  EXPECT_GT(duration, 1e-9) << "the particle is pulled for some nanoseconds";
+  EXPECT_LT(duration, std::stod(data_lines(curve_).back())) << "no longer than the run";
+  EXPECT_DOUBLE_EQ(features.at("detachment_duration_s").at("sigma").get<double>(),
+                   fit::default_feature_sigma("detachment_duration_s", duration, kNoise));
+
+  const std::string md = slurp(folder / "report.md"), h5 = slurp(folder / "report.h5");
+  for (const std::string& name : {"impulse_of_detachment_N_s", "detachment_duration_s"}) {
+    EXPECT_TRUE(contains(md, name)) << name << " is not in report.md";
+    EXPECT_TRUE(contains(h5, name)) << name << " is not in report.h5";
+  }
+  for (const std::string& name : {"work_of_detachment_J", "detachment_distance_m"}) {
+    EXPECT_FALSE(contains(slurp(folder / "report.json"), name)) << name << " is in report.json";
+    EXPECT_FALSE(contains(md, name)) << name << " is in report.md";
+    EXPECT_FALSE(contains(h5, name)) << name << " is in report.h5";
+  }
+}
+
 // `sootfit fit` maps a configuration error to exit code 2 with the message on stderr.
 TEST_F(Fitter, CliExitsWithCode2OnAnUnknownParameter) {
   json config = base_config(json::array({{{"method", "ceres"}}}));
@@ -542,21 +655,67 @@ TEST_F(Fitter, CliInterruptWritesAnIncompleteReportAndExits130) {
 // 0 + 0.25 + 0.5 + 0.75 + 1.0 + 0.7 + 0.4 + 0.6 + 0.8 + 0.3 + 0.45 + 0.6 + 0 = 6.35 nN,
 // i.e. 6.35e-18 J. Detachment distance: from the first pulling point
 // (x = 2 nm) to the last one beyond the threshold (x = 12 nm): 10 nm.
-TEST_F(Fitter, FeaturesOfAHandMadeSawtooth) {
+struct Sawtooth {
+  std::vector<double> axis, force_N;
+};
+
+Sawtooth hand_made_sawtooth(double axis_step) {
   const std::vector<double> nN = {0.2, 0.0, -0.25, -0.5, -0.75, -1.0, -0.7, -0.4, -0.6, -0.8, -0.3, -0.45, -0.6, 0.0, 0.0};
-  std::vector<double> x, f;
+  Sawtooth s;
   for (std::size_t i = 0; i < nN.size(); ++i) {
-    x.push_back(1e-9 * static_cast<double>(i));
-    f.push_back(1e-9 * nN[i]);
+    s.axis.push_back(axis_step * static_cast<double>(i));
+    s.force_N.push_back(1e-9 * nN[i]);
   }
-  const std::map<std::string, double> features = fit::curve_features(x, f, 0.1e-9);
-  for (const std::string& name : fit::feature_names()) EXPECT_TRUE(features.count(name)) << name;
+  return s;
+}
+
+TEST_F(Fitter, FeaturesOfAHandMadeSawtooth) {
+  const Sawtooth s = hand_made_sawtooth(1e-9);
+  const std::map<std::string, double> features =
+      fit::curve_features(s.axis, s.force_N, 0.1e-9, fit::AxisMapping::Displacement);
+  EXPECT_EQ(features.size(), fit::feature_names(fit::AxisMapping::Displacement).size());
+  for (const std::string& name : fit::feature_names(fit::AxisMapping::Displacement)) {
+    EXPECT_TRUE(features.count(name)) << name;
+  }
   EXPECT_EQ(features.at("rupture_count"), 3.0);
   EXPECT_NEAR(features.at("mean_rupture_drop_N"), 1.7e-9 / 3.0, 1e-21);
   EXPECT_NEAR(features.at("max_pull_force_N"), 1.0e-9, 1e-21);
   EXPECT_NEAR(features.at("max_compression_force_N"), 0.2e-9, 1e-21);
   EXPECT_NEAR(features.at("work_of_detachment_J"), 6.35e-18, 1e-30);
   EXPECT_NEAR(features.at("detachment_distance_m"), 10e-9, 1e-21);
+}
+
+// The same sawtooth sampled every 1 ns on a time axis: the same computation,
+// so the same numbers, but the integral of the pull over time is an impulse
+// (6.35e-18 N s) and the span a duration (10 ns), and the names say so; the
+// displacement names are absent.
+TEST_F(Fitter, FeaturesOnATimeAxisAreNamedInTimeUnits) {
+  const Sawtooth s = hand_made_sawtooth(1e-9);
+  const std::map<std::string, double> features = fit::curve_features(s.axis, s.force_N, 0.1e-9, fit::AxisMapping::Time);
+  EXPECT_EQ(features.size(), fit::feature_names(fit::AxisMapping::Time).size());
+  for (const std::string& name : fit::feature_names(fit::AxisMapping::Time)) EXPECT_TRUE(features.count(name)) << name;
+  EXPECT_NEAR(features.at("impulse_of_detachment_N_s"), 6.35e-18, 1e-30);
+  EXPECT_NEAR(features.at("detachment_duration_s"), 10e-9, 1e-21);
+  EXPECT_EQ(features.at("rupture_count"), 3.0);
+  EXPECT_EQ(features.count("work_of_detachment_J"), 0u);
+  EXPECT_EQ(features.count("detachment_distance_m"), 0u);
+
+  EXPECT_EQ(fit::feature_name_on(fit::AxisMapping::Time, "work_of_detachment_J"), "impulse_of_detachment_N_s");
+  EXPECT_EQ(fit::feature_name_on(fit::AxisMapping::Displacement, "detachment_duration_s"), "detachment_distance_m");
+  EXPECT_EQ(fit::feature_name_on(fit::AxisMapping::Time, "max_pull_force_N"), "max_pull_force_N");
+  EXPECT_EQ(fit::feature_name_on(fit::AxisMapping::Time, "pull_off_force_N"), "");
+}
+
+// Default scales: 10 % and 5 % of the measured value, with floors in the
+// feature's unit: 1e-21 J and 1 nm on a displacement axis, 1e-21 N s and
+// 1e-10 s on a time axis (why: features.cpp).
+TEST_F(Fitter, DefaultFeatureScalesHaveFloorsInTheFeaturesUnits) {
+  EXPECT_EQ(fit::default_feature_sigma("work_of_detachment_J", 0.0, kNoise), 1e-21);
+  EXPECT_EQ(fit::default_feature_sigma("detachment_distance_m", 0.0, kNoise), 1e-9);
+  EXPECT_EQ(fit::default_feature_sigma("impulse_of_detachment_N_s", 0.0, kNoise), 1e-21);
+  EXPECT_EQ(fit::default_feature_sigma("detachment_duration_s", 0.0, kNoise), 1e-10);
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("impulse_of_detachment_N_s", 3e-18, kNoise), 3e-19);
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("detachment_duration_s", 2e-8, kNoise), 1e-9);
 }
 
 // White noise of sigma 1e-11 N on a smooth ramp with five large steps (0.3 nN

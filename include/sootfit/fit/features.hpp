@@ -6,18 +6,29 @@
 #include <string>
 #include <vector>
 
+#include "sootfit/fit/fit_config.hpp"
+
 namespace sootfit::fit {
 
-// Names: max_compression_force_N, max_pull_force_N, rupture_count,
-// mean_rupture_drop_N, work_of_detachment_J (integral of the pull force over
-// the axis), detachment_distance_m (axis span from the first pull to the
-// last point pulling harder than the threshold).
-const std::vector<std::string>& feature_names();
+// Names on every axis: max_compression_force_N, max_pull_force_N,
+// rupture_count, mean_rupture_drop_N. Two more hold an integral and a span
+// over the axis, so their names follow its unit:
+//   displacement: work_of_detachment_J (integral of the pull force over the
+//                 axis, J), detachment_distance_m (axis span from the first
+//                 pull to the last point pulling harder than the threshold, m)
+//   time:         impulse_of_detachment_N_s (the same integral, N s),
+//                 detachment_duration_s (the same span, s)
+const std::vector<std::string>& feature_names(AxisMapping axis);
+
+// The name on `axis` of the feature called `name` on either axis (the name
+// itself for the features that do not depend on the axis); "" when `name` is
+// no feature.
+std::string feature_name_on(AxisMapping axis, const std::string& name);
 
 // A rupture is a rise of the force, from a pulling minimum, by more than
-// `threshold_N`; its size is the full rise.
+// `threshold_N`; its size is the full rise. The keys are feature_names(mapping).
 std::map<std::string, double> curve_features(const std::vector<double>& axis, const std::vector<double>& force_N,
-                                             double threshold_N);
+                                             double threshold_N, AxisMapping mapping);
 
 // Default scale of a feature's residual given its measured value and the noise level.
 double default_feature_sigma(const std::string& name, double measured, double noise_N);
