@@ -70,6 +70,7 @@ Simulation::Simulation(const SimulationSpec& spec)
   if (spec.substrate && (spec.substrate->contact || spec.substrate->hamaker)) {
     interactions_.push_back(std::make_unique<SubstrateForces>(*spec.substrate, n, R));
   }
+  if (spec.air_drag) interactions_.push_back(std::make_unique<AirDrag>(*spec.air_drag, R));
   if (spec.necks && !spec.necks->necks.empty()) {
     necks_ = NeckModel::create(spec.necks->params, spec.necks->necks, state_, R);
     track_orientation_ = necks_->needs_orientation();

@@ -263,6 +263,13 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     s->finish();
     scene.dem.substrate = sub;
   }
+  if (const auto a = root.optional_object("air_drag")) {
+    dem::AirDragParams air;
+    air.viscosity_Pa_s = a->number_or("viscosity_Pa_s", air.viscosity_Pa_s, Range{0.0, 1.0, true, false});
+    air.mean_free_path_m = a->number_or("mean_free_path_m", air.mean_free_path_m, Range{0.0, 1e-3, false, false});
+    a->finish();
+    scene.dem.air_drag = air;
+  }
   if (root.has("tip") || root.has("protocol")) read_tip_and_protocol(root, scene, hamaker);
   if (hamaker) {
     if (!scene.tip && hamaker->has("tip")) throw hamaker->error("tip", "a tip Hamaker constant needs a \"tip\" block");

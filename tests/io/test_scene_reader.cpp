@@ -327,6 +327,26 @@ TEST_F(SceneReader, AggregatePathIsRelativeToTheSceneFile) {
 // ---------------------------------------------------------------------------
 // Bad input: one InputError naming the file, the key, the line and what was expected
 
+// `air_drag`: `{}` is air at 20 C and 1 atm; values are checked; no block, no drag.
+TEST_F(SceneReader, AirDragBlock) {
+  json s = minimal_scene();
+  EXPECT_FALSE(read_scene(write_scene(s)).dem.air_drag.has_value());
+  s["air_drag"] = json::object();
+  const auto air = read_scene(write_scene(s)).dem.air_drag;
+  ASSERT_TRUE(air.has_value());
+  EXPECT_EQ(air->viscosity_Pa_s, 1.81e-5);
+  EXPECT_EQ(air->mean_free_path_m, 6.8e-8);
+  s["air_drag"] = {{"viscosity_Pa_s", 2e-5}, {"mean_free_path_m", 0.0}};
+  EXPECT_EQ(read_scene(write_scene(s)).dem.air_drag->viscosity_Pa_s, 2e-5);
+  s["air_drag"] = {{"viscosity_Pa_s", -1.0}};
+  std::string m = error_of(s);
+  EXPECT_TRUE(contains(m, "key 'air_drag.viscosity_Pa_s' (line ")) << m;
+  s["air_drag"] = {{"viscosity", 1e-5}};
+  m = error_of(s);
+  EXPECT_TRUE(contains(m, "key 'air_drag.viscosity'")) << m;
+  EXPECT_TRUE(contains(m, "unknown key")) << m;
+}
+
 TEST_F(SceneReader, UnknownTopLevelKey) {
   json s = minimal_scene();
   s["colour"] = "red";

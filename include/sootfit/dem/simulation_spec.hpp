@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "sootfit/dem/air_drag.hpp"
 #include "sootfit/dem/hamaker.hpp"
 #include "sootfit/dem/necks.hpp"
 #include "sootfit/dem/substrate.hpp"
@@ -34,6 +35,7 @@ struct SimulationSpec {
   std::optional<HamakerLaw> hamaker;     // particle-particle (its cut-off sets the pair range)
   std::optional<NeckSetup> necks;
   std::optional<SubstrateParams> substrate;
+  std::optional<AirDragParams> air_drag;  // drag of the surrounding gas on every sphere
   std::vector<SurfaceContact> other_surfaces;  // for the time step only; their forces come with add_interaction
 
   double skin_m = 0.0;  // pair-list skin; 0 chooses R/10
