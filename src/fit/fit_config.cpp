@@ -215,6 +215,7 @@ FitConfig read_fit_config(const std::string& path) {
   FitConfig config;
   config.path = path;
   config.dir = std::filesystem::path(path).parent_path().string();
+  if (config.dir.empty()) config.dir = ".";  // `sootfit fit fit.json`: the current folder
   root.string_or("description", "");
 
   config.scene_path = resolve(path, root.string("scene"));
