@@ -91,15 +91,16 @@ TEST_F(ShippedAggregates, DepositionN50RegeneratesBytewise) {
   EXPECT_TRUE(made.at("came_to_rest").get<bool>());
 }
 
-// Each shipped deposited aggregate, read into the deposition scene the way
-// data/aggregates/README.md says (the reader builds the necks again, fresh
-// springs), rests: lowest centres at z = R within 1 pm (the contact overlap
+// Each shipped deposited aggregate, read into the scene it was deposited
+// with (the summary's `scene`: bench_deposition_N150.json, or
+// deposition_in_air.json for N = 1000) the way data/aggregates/README.md says
+// (the reader builds the necks again, fresh springs), rests: lowest centres at z = R within 1 pm (the contact overlap
 // under the Hamaker load is 2-4e-14 m), the summary's count of spheres touching, the
 // reader's necks are exactly the N - 1 necks of `_necks.csv` (a spanning tree,
 // none broken), the summary says it came to rest, and 1e5 more steps (5 ns)
 // move no particle by more than 0.01 nm, the rest criterion's displacement.
 TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
-  for (const int n : {50, 150, 300}) {
+  for (const int n : {50, 150, 300, 1000}) {
     const std::string stem = "fractal_N" + std::to_string(n) + "_seed1_deposited";
     SCOPED_TRACE(stem);
     const fs::path folder = kRoot / "data/aggregates";
@@ -110,7 +111,7 @@ TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
     EXPECT_EQ(summary.at("necks_intact").get<int>(), n - 1);
 
     const sootfit::afm::Scene scene = sootfit::io::read_scene(
-        (kRoot / "data/scenes/bench_deposition_N150.json").string(),
+        (kRoot / summary.at("scene").get<std::string>()).string(),
         {{"aggregate", nlohmann::json{{"file", (folder / (stem + ".vtk")).string()}}},
          {"initial_velocity_m_s", nlohmann::json::array({0.0, 0.0, 0.0})}});
     const double R = scene.dem.particles.radius_m;
