@@ -1,7 +1,7 @@
 // sootfit aggregate -n N [--df 1.8] [--kf 1.3] [-R 14e-9] [--seed S] -o FILE
 // [--format mackowski|vtk|xyz]: a fractal aggregate of N spheres built by
 // tunable PC + CC aggregation (dem/aggregate_generator.hpp), written in units
-// of R, with its measured Df, kf and Rg printed.
+// of R, with its measured Df, kf and Rg printed and in <OUT stem>.summary.json.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -10,8 +10,11 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "checks.hpp"
 #include "commands.hpp"
+#include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
@@ -51,6 +54,8 @@ int run_aggregate(const AggregateOptions& o) {
   const io::AggregateFormat format = o.format ? io::aggregate_format_from_string(*o.format, kCommandLine, "--format")
                                               : io::format_from_extension(o.out);
   check_output_file("-o", o.out);
+  const std::string summary_file = summary_path_for(o.out).string();
+  check_output_file("-o", summary_file);
 
   const dem::GeneratedAggregate aggregate = generate_or_explain(target);
   io::write_aggregate(o.out, {aggregate.positions_m}, format, o.radius_m);
@@ -61,6 +66,23 @@ int run_aggregate(const AggregateOptions& o) {
                                                           dem::default_fit_min_size(o.n))
                                   .points;
 
+  const nlohmann::json summary = {
+      {"particles", o.n},
+      {"radius_m", o.radius_m},
+      {"seed", o.seed},
+      {"target", {{"fractal_dimension", o.df}, {"prefactor", o.kf}}},
+      {"rg_m", aggregate.rg_m},
+      {"construction_fit",
+       {{"fractal_dimension", aggregate.fitted_df},
+        {"prefactor", aggregate.fitted_kf},
+        {"subclusters", fitted_clusters},
+        {"min_subcluster_size", dem::default_fit_min_size(o.n)}}},
+      {"correlation_dimension", correlation_df},  // null when not computed
+      {"output", o.out},
+      {"output_format", io::to_string(format)},
+      {"output_length_unit_m", o.radius_m},
+  };
+  write_file_atomic(summary_file, summary.dump(2) + "\n");
   char rg[64];
   std::snprintf(rg, sizeof rg, "%.6g m", aggregate.rg_m);
   std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed(o.df, 4)
@@ -70,10 +92,10 @@ int run_aggregate(const AggregateOptions& o) {
             << dem::default_fit_min_size(o.n) << " spheres it was built from: the construction's check), Rg = " << rg
             << " = " << fixed(aggregate.rg_m / o.radius_m, 4) << " R\n"
             << "geometry: correlation dimension " << fixed(correlation_df, 4)
-            << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction, "
-               "a few % above Df for N of a few hundred)\n"
+            << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction; "
+               "the mean over seeds is within 5 % of Df from N = 100 on)\n"
             << "written to " << o.out << " (" << io::to_string(format) << ", coordinates in units of R = " << o.radius_m
-            << " m)\n";
+            << " m), summary " << summary_file << "\n";
   return 0;
 }
 

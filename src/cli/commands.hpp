@@ -2,6 +2,7 @@
 // The command-line front end: each subcommand registers its options on the
 // CLI11 app and returns the function that runs it.
 #include <atomic>
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -26,6 +27,10 @@ void install_stop_handlers();
 // Creates an output folder (and its parents) before any work is done; throws
 // std::runtime_error "cannot create the output folder DIR: REASON".
 void create_output_folder(const std::string& dir);
+
+// The summary written beside an output file OUT of `aggregate` and
+// `deposit`: <OUT folder>/<OUT name without extension>.summary.json.
+std::filesystem::path summary_path_for(const std::string& out);
 
 // Progress line on stderr: steps, simulated time, elapsed and ETA.
 void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s);

@@ -27,6 +27,11 @@ void create_output_folder(const std::string& dir) {
   if (ec) throw std::runtime_error("cannot create the output folder " + dir + ": " + ec.message());
 }
 
+std::filesystem::path summary_path_for(const std::string& out) {
+  const std::filesystem::path out_path(out);
+  return out_path.parent_path() / (out_path.stem().string() + ".summary.json");
+}
+
 void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s) {
   const double fraction = total > 0 ? static_cast<double>(step) / static_cast<double>(total) : 1.0;
   const double eta = fraction > 0 ? wall_s * (1.0 - fraction) / fraction : 0.0;

@@ -108,12 +108,6 @@ dem::AggregateTarget generator_target(const DepositCliOptions& o, double radius_
   return target;
 }
 
-// <OUT folder>/<OUT name without extension>.summary.json
-fs::path summary_path(const std::string& out) {
-  const fs::path out_path(out);
-  return out_path.parent_path() / (out_path.stem().string() + ".summary.json");
-}
-
 void check(const DepositCliOptions& o) {
   if (o.aggregate && o.n) throw InputError(kCommandLine, "--aggregate", "give either --aggregate or -n, not both");
   if (!o.n && (o.df_option->count() || o.kf_option->count() || o.seed_option->count()))
@@ -137,7 +131,7 @@ void check(const DepositCliOptions& o) {
     throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number(o.max_time_s));
   io::format_from_extension(o.out);  // a known extension before any folder is made
   check_output_file("-o", o.out);
-  check_output_file("-o", summary_path(o.out).string());
+  check_output_file("-o", summary_path_for(o.out).string());
   if (o.necks_out) check_output_file("--necks-out", *o.necks_out);
 }
 
@@ -276,11 +270,11 @@ int run_deposit(const DepositCliOptions& o) {
       {"output_length_unit_m", R},
       {"necks_out", o.necks_out ? json(*o.necks_out) : json(nullptr)},
   };
-  write_file_atomic(summary_path(o.out).string(), summary.dump(2) + "\n");
+  write_file_atomic(summary_path_for(o.out).string(), summary.dump(2) + "\n");
   std::cout << summary.dump(2) << "\n";
   std::cout << "deposited " << written.size() << " particles: " << (result.came_to_rest ? "at rest" : "NOT at rest")
             << " after " << result.steps << " steps (" << result.time_s << " s), " << rest.touching
-            << " touching the substrate; written to " << o.out << ", summary " << summary_path(o.out).string() << "\n";
+            << " touching the substrate; written to " << o.out << ", summary " << summary_path_for(o.out).string() << "\n";
   if (result.interrupted) {
     std::cerr << "deposit: interrupted at step " << result.steps << "; the outputs hold the state reached\n";
     return 130;

@@ -70,6 +70,12 @@ TEST_F(ShippedAggregates, FreeAggregatesRegenerateBytewise) {
         run({"aggregate", "-n", n, "--df", "1.8", "--kf", "1.3", "--seed", "1", "-o", (dir_ / name).string()});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     expect_same_bytes(name);
+    // The summary too, but for the output path.
+    const std::string summary = std::string("fractal_N") + n + "_seed1.summary.json";
+    nlohmann::json made = nlohmann::json::parse(slurp(dir_ / summary));
+    nlohmann::json shipped = nlohmann::json::parse(slurp(kRoot / "data/aggregates" / summary));
+    for (nlohmann::json* s : {&made, &shipped}) s->erase("output");
+    EXPECT_EQ(made, shipped) << summary;
   }
 }
 

@@ -32,6 +32,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
@@ -339,6 +341,15 @@ TEST_F(AggregateGeneratorCli, WritesTheAggregateAndPrintsDfKfRg) {
   EXPECT_TRUE(contains(r.out, "kf = 1.3000")) << r.out;
   EXPECT_TRUE(contains(r.out, "Rg = ")) << r.out;
   EXPECT_TRUE(contains(r.out, "correlation dimension 1.")) << r.out;
+  // The same numbers for programs, beside the file.
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "agg.summary.json"));
+  EXPECT_EQ(summary.at("particles"), 100);
+  EXPECT_EQ(summary.at("seed"), 3);
+  EXPECT_EQ(summary.at("rg_m").get<double>(), aggregate(100, 3).rg_m);
+  EXPECT_EQ(summary.at("construction_fit").at("fractal_dimension").get<double>(), aggregate(100, 3).fitted_df);
+  EXPECT_EQ(summary.at("correlation_dimension").get<double>(),
+            dem::correlation_dimension(aggregate(100, 3).positions_m, kR));
+  EXPECT_EQ(summary.at("output_format"), "mackowski");
   const std::vector<Vec3> read =
       io::read_aggregate((dir_ / "agg.txt").string(), io::AggregateFormat::Mackowski, kR).positions_m;
   const GeneratedAggregate& a = aggregate(100, 3);
