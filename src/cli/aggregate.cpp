@@ -58,6 +58,7 @@ int run_aggregate(const AggregateOptions& o) {
   check_output_file("-o", summary_file);
 
   const dem::GeneratedAggregate aggregate = generate_or_explain(target);
+  create_folder_of(o.out);
   io::write_aggregate(o.out, {aggregate.positions_m}, format, o.radius_m);
   const double correlation_df = o.n <= kMaxCorrelationParticles
                                     ? dem::correlation_dimension(aggregate.positions_m, o.radius_m)
@@ -93,7 +94,7 @@ int run_aggregate(const AggregateOptions& o) {
             << " = " << fixed(aggregate.rg_m / o.radius_m, 4) << " R\n"
             << "geometry: correlation dimension " << fixed(correlation_df, 4)
             << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction; "
-               "the mean over seeds is within 5 % of Df from N = 100 on)\n"
+               "for Df 1.8, kf 1.3 the mean over seeds is within 5 % of Df from N = 100 on)\n"
             << "written to " << o.out << " (" << io::to_string(format) << ", coordinates in units of R = " << o.radius_m
             << " m), summary " << summary_file << "\n";
   return 0;

@@ -3,10 +3,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "sootfit/core/errors.hpp"
@@ -26,10 +27,14 @@ std::string number(double value) {
 CLI::Option* non_negative(CLI::Option* option) {
   return option->check(CLI::Validator(
       [](const std::string& text) {
-        return text.find('-') == std::string::npos ? std::string()
-                                                   : "expected a non-negative integer, got " + text;
+        std::uint64_t value = 0;
+        const char* end = text.data() + text.size();
+        const auto [stop, error] = std::from_chars(text.data(), end, value);
+        if (text.empty() || error != std::errc() || stop != end)
+          return "expected an integer from 0 to 18446744073709551615, got '" + text + "'";
+        return std::string();
       },
-      "UINT", "non-negative"));
+      ""));
 }
 
 void check_fractal_target(const dem::AggregateTarget& t, const std::string& radius_option) {
@@ -55,19 +60,20 @@ dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target) 
 void check_output_file(const std::string& option, const std::string& path) {
   const fs::path file(path);
   if (path.empty() || !file.has_filename()) throw InputError(kCommandLine, option, "expected a file name, got '" + path + "'");
-  const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
   std::error_code ec;
-  fs::create_directories(folder, ec);
-  if (ec) throw InputError(kCommandLine, option, "cannot create the folder of " + path + ": " + ec.message());
   if (fs::is_directory(file, ec)) throw InputError(kCommandLine, option, path + " is a folder, expected a file name");
-  // The writers put a temporary file beside the output and rename it: probe
-  // exactly that.
-  const fs::path probe = folder / ("." + file.filename().string() + ".probe-" + std::to_string(::getpid()));
-  std::ofstream out(probe);
-  const int error = errno;
-  if (!out) throw InputError(kCommandLine, option, "cannot write in the folder of " + path + ": " + std::strerror(error));
-  out.close();
-  fs::remove(probe, ec);
+  // The writers create the missing folders, then a temporary file beside the
+  // output: the nearest folder that exists must be a folder we may write in.
+  fs::path existing = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  while (!fs::exists(existing, ec) && existing.has_parent_path() && existing != existing.parent_path())
+    existing = existing.parent_path();
+  if (!fs::exists(existing, ec)) existing = ".";
+  if (!fs::is_directory(existing, ec))
+    throw InputError(kCommandLine, option,
+                     "cannot create the folder of " + path + ": " + existing.string() + " is a file, not a folder");
+  if (::access(existing.c_str(), W_OK | X_OK) != 0)
+    throw InputError(kCommandLine, option,
+                     "cannot write in " + existing.string() + " (for " + path + "): " + std::strerror(errno));
 }
 
 }  // namespace sootfit::cli

@@ -15,8 +15,9 @@ inline const std::string kCommandLine = "command line";
 // "1e-09", "0.3": a value as the user would type it, for messages.
 std::string number(double value);
 
-// Refuses a leading minus sign on an option read into an unsigned integer
-// (which would otherwise wrap round to a huge value). Returns the option.
+// Accepts only a plain non-negative integer that fits in 64 bits for an
+// option read into an unsigned integer (a minus sign would otherwise wrap
+// round to a huge value, and 2^64 be clamped). Returns the option.
 CLI::Option* non_negative(CLI::Option* option);
 
 // A fractal target within what the generator accepts: N from 2 up to the
@@ -28,9 +29,10 @@ void check_fractal_target(const dem::AggregateTarget& target, const std::string&
 // naming --df/--kf.
 dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target);
 
-// Before any work is done: creates the folder of an output file and checks
-// that a file can be created in it, so that a long run does not end in an
-// unwritable path. Throws InputError naming the option and the path.
+// Before any work is done: checks that an output file can be written (its
+// nearest existing folder is a folder we may write in; missing folders are
+// made by the writer), so that a long run does not end in an unwritable
+// path. Creates nothing. Throws InputError naming the option and the path.
 void check_output_file(const std::string& option, const std::string& path);
 
 }  // namespace sootfit::cli

@@ -27,6 +27,8 @@ void install_stop_handlers();
 // Creates an output folder (and its parents) before any work is done; throws
 // std::runtime_error "cannot create the output folder DIR: REASON".
 void create_output_folder(const std::string& dir);
+// The same for the folder an output file goes into (none for a bare name).
+void create_folder_of(const std::string& file);
 
 // The summary written beside an output file OUT of `aggregate` and
 // `deposit`: <OUT folder>/<OUT name without extension>.summary.json.

@@ -22,9 +22,14 @@ void install_stop_handlers() {
 }
 
 void create_output_folder(const std::string& dir) {
+  if (dir.empty()) return;  // the current folder
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create the output folder " + dir + ": " + ec.message());
+}
+
+void create_folder_of(const std::string& file) {
+  create_output_folder(std::filesystem::path(file).parent_path().string());
 }
 
 std::filesystem::path summary_path_for(const std::string& out) {

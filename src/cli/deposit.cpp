@@ -169,6 +169,7 @@ int run_deposit(const DepositCliOptions& o) {
   if (o.aggregate) {
     const io::AggregateFormat format = io::format_from_extension(*o.aggregate);
     const double unit = o.length_unit_m ? *o.length_unit_m : scene_radius(o.scene, overrides);
+    io::read_aggregate(*o.aggregate, format, unit);  // a bad file is reported by its own name and line
     overrides.push_back({"aggregate.file", fs::absolute(*o.aggregate).string()});
     overrides.push_back({"aggregate.format", io::to_string(format)});
     overrides.push_back({"aggregate.length_unit_m", unit});
@@ -224,11 +225,13 @@ int run_deposit(const DepositCliOptions& o) {
   // The deposited aggregate, in units of R; what the summary reports is what
   // the file gives back when it is read.
   const double R = scene.dem.particles.radius_m;
+  create_folder_of(o.out);
   io::write_aggregate(o.out, {result.positions_m}, out_format, R);
   const std::vector<dem::Vec3> written = io::read_aggregate(o.out, out_format, R).positions_m;
   const afm::RestingStats rest = afm::resting_stats(written, R, result.substrate_z_m, options.touching_gap_m);
 
   if (o.necks_out) {
+    create_folder_of(*o.necks_out);
     write_file_atomic(*o.necks_out, [&](std::ostream& out) {
       out << "particle_i,particle_j\n";
       for (const dem::PairIndex& p : result.intact_necks) out << p.first << ',' << p.second << '\n';

@@ -349,6 +349,7 @@ double correlation_dimension(const std::vector<Vec3>& positions_m, double radius
       const double d = (positions_m[i] - positions_m[j]).norm();
       for (int k = kPoints - 1; k >= 0 && d < r[k]; --k) pairs_below[k] += 1.0;
     }
+  if (pairs_below[0] == 0.0) return std::numeric_limits<double>::quiet_NaN();  // no pair within 3R: not an aggregate
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (int k = 0; k < kPoints; ++k) {
     const double x = std::log(r[k]), y = std::log(pairs_below[k]);

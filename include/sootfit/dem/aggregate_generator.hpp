@@ -101,7 +101,8 @@ int default_fit_min_size(int n);
 // the aggregate was built: the slope of ln C(r) against ln r, C(r) the number
 // of centre pairs closer than r, fitted at 8 log-spaced r from 3R to Rg (below
 // 3R the count is that of touching neighbours, above Rg the finite size cuts it
-// off). O(N^2) time, O(1) memory. NaN when Rg < 3R (too small an aggregate).
+// off). O(N^2) time, O(1) memory. NaN when Rg < 3R (too small an aggregate)
+// or when no two centres are closer than 3R (scattered spheres).
 // The generated soot aggregates (Df 1.8) give 1.89, 1.83 and 1.81 for N = 100,
 // 300, 1000 (mean of 5 seeds): a finite-size excess that shrinks with N.
 double correlation_dimension(const std::vector<Vec3>& positions_m, double radius_m);
