@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 
+#include "sootfit/dem/air_drag.hpp"
+
 namespace sootfit::dem {
 
 namespace {
@@ -95,6 +97,12 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
     // A movable body adds its inverse mass to the particle's (in units of 1/m).
     const double extra = surface.body_mass_kg > 0.0 ? spec.particles.mass_kg() / surface.body_mass_kg : 0.0;
     t.contact(surface.contact, {kWall.normal + extra, kWall.sliding + extra, kWall.rotation}, surface.name + " contact");
+  }
+  if (spec.air_drag) {
+    // Pure damping of each sphere's velocity and (through lever R) spin.
+    const AirDrag drag(*spec.air_drag, R);
+    t.mode(0.0, drag.translational_coefficient_kg_s(), 1.0, "air drag (translation)");
+    t.mode(0.0, drag.rotational_coefficient_kg_m2_s() / (R * R), 2.5, "air drag (rotation)");
   }
   if (spec.necks && !spec.necks->necks.empty()) {
     const ContactParams& b = spec.necks->params.bonded;

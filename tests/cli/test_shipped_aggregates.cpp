@@ -97,10 +97,10 @@ TEST_F(ShippedAggregates, DepositionN50RegeneratesBytewise) {
   EXPECT_TRUE(made.at("came_to_rest").get<bool>());
 }
 
-// Each shipped deposited aggregate, read into the scene it was deposited
-// with (the summary's `scene`: bench_deposition_N150.json, or
-// deposition_in_air.json for N = 1000) the way data/aggregates/README.md says
-// (the reader builds the necks again, fresh springs), rests: lowest centres at z = R within 1 pm (the contact overlap
+// Each shipped deposited aggregate, read into bench_deposition_N150.json the
+// way data/aggregates/README.md says (the reader builds the necks again,
+// fresh springs), rests, without air drag (in which N = 1000 was deposited)
+// as well: a scene that uses it need not have air: lowest centres at z = R within 1 pm (the contact overlap
 // under the Hamaker load is 2-4e-14 m), the summary's count of spheres touching, the
 // reader's necks are exactly the N - 1 necks of `_necks.csv` (a spanning tree,
 // none broken), the summary says it came to rest, and 1e5 more steps (5 ns)
@@ -117,7 +117,7 @@ TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
     EXPECT_EQ(summary.at("necks_intact").get<int>(), n - 1);
 
     const sootfit::afm::Scene scene = sootfit::io::read_scene(
-        (kRoot / summary.at("scene").get<std::string>()).string(),
+        (kRoot / "data/scenes/bench_deposition_N150.json").string(),
         {{"aggregate", nlohmann::json{{"file", (folder / (stem + ".vtk")).string()}}},
          {"initial_velocity_m_s", nlohmann::json::array({0.0, 0.0, 0.0})}});
     const double R = scene.dem.particles.radius_m;
