@@ -228,6 +228,7 @@ FitConfig read_fit_config(const std::string& path) {
     const JsonObject o = root.object("scene_overrides");
     for (const auto& [key, value] : root.value("scene_overrides").items()) {
       io::set_dotted(config.scene_document, key, value, path);
+      config.scene_override_keys.push_back(key);
       o.value(key);
     }
   }

@@ -139,15 +139,27 @@ std::size_t ForwardModel::residual_count(std::size_t k) const {
   return config_.residual.kind == ResidualKind::Features ? curves_[k].residual_features.size() : curves_[k].axis.size();
 }
 
-afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
-  nlohmann::json doc = config_.scene_document;
-  for (const auto& [key, value] : curves_[k].spec.scene_overrides.items()) io::set_dotted(doc, key, value, config_.path);
-  for (std::size_t p = 0; p < config_.parameters.size(); ++p) {
-    const std::string& name = config_.parameters.parameters[p].name;
-    if (name.rfind("curves.", 0) == 0) continue;  // an axis offset, not a scene value
-    io::set_dotted(doc, name, theta[static_cast<Eigen::Index>(p)], config_.scene_path);
+CurveSceneDocument curve_scene_document(const FitConfig& config, std::size_t k, const Eigen::VectorXd& theta) {
+  CurveSceneDocument scene{config.scene_document, config.scene_override_keys};
+  for (const auto& [key, value] : config.curves[k].scene_overrides.items()) {
+    io::set_dotted(scene.document, key, value, config.path);
+    scene.set_keys.push_back(key);
   }
-  return io::read_scene_json(doc, config_.scene_path, config_.scene_text);
+  for (std::size_t p = 0; p < config.parameters.size(); ++p) {
+    const std::string& name = config.parameters.parameters[p].name;
+    if (name.rfind("curves.", 0) == 0) continue;  // an axis offset, not a scene value
+    io::set_dotted(scene.document, name, theta[static_cast<Eigen::Index>(p)], config.path);
+    scene.set_keys.push_back(name);
+  }
+  return scene;
+}
+
+afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& scene) {
+  return io::read_scene_json(scene.document, config.scene_path, config.scene_text, scene.set_keys, "set by " + config.path);
+}
+
+afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
+  return read_curve_scene(config_, curve_scene_document(config_, k, theta));
 }
 
 ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop) const {

@@ -20,15 +20,11 @@ namespace {
 
 // The scene document of curve k at the truth, with the time step made finer
 // by `factor` (and the step counts that define sampling scaled to match).
-nlohmann::json truth_document(const FitConfig& config, std::size_t k, const Eigen::VectorXd& truth, double factor) {
-  nlohmann::json doc = config.scene_document;
-  for (const auto& [key, value] : config.curves[k].scene_overrides.items()) io::set_dotted(doc, key, value, config.path);
-  for (std::size_t p = 0; p < config.parameters.size(); ++p) {
-    const std::string& name = config.parameters.parameters[p].name;
-    if (name.rfind("curves.", 0) != 0) io::set_dotted(doc, name, truth[static_cast<Eigen::Index>(p)], config.path);
-  }
+CurveSceneDocument truth_document(const FitConfig& config, std::size_t k, const Eigen::VectorXd& truth, double factor) {
+  CurveSceneDocument truth_scene = curve_scene_document(config, k, truth);
+  nlohmann::json& doc = truth_scene.document;
   if (factor != 1.0) {
-    const afm::Scene scene = io::read_scene_json(doc, config.scene_path, config.scene_text);
+    const afm::Scene scene = read_curve_scene(config, truth_scene);
     const double dt = scene.dem.dt_s > 0 ? scene.dem.dt_s : dem::estimate_time_step(scene.dem).dt_recommended_s;
     const auto scaled = [&](const std::string& key, double fallback) {
       const nlohmann::json* v = io::find_dotted(doc, key);
@@ -40,14 +36,14 @@ nlohmann::json truth_document(const FitConfig& config, std::size_t k, const Eige
     scaled("output.sample_every_steps", 100);
     if (scene.cantilever.mode == afm::CantileverMode::Filter) scaled("cantilever.filter_every_steps", 1);
   }
-  return doc;
+  return truth_scene;
 }
 
 // The synthetic measured curve of curve k: the model on its own samples,
 // with noise, written as CSV; returns the path.
-std::string write_synthetic(const FitConfig& config, std::size_t k, const nlohmann::json& doc, double noise,
+std::string write_synthetic(const FitConfig& config, std::size_t k, const CurveSceneDocument& truth_scene, double noise,
                             std::uint64_t seed, const std::string& dir) {
-  const afm::Scene scene = io::read_scene_json(doc, config.scene_path, config.scene_text);
+  const afm::Scene scene = read_curve_scene(config, truth_scene);
   afm::Experiment experiment(scene);
   const afm::ExperimentResult run = experiment.run();
   const CurveSpec& spec = config.curves[k];
@@ -115,7 +111,7 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
     }
     FitConfig c = config;
     for (std::size_t k = 0; k < c.curves.size(); ++k) {
-      const nlohmann::json doc = truth_document(config, k, truth, options.finer_dt_factor);
+      const CurveSceneDocument doc = truth_document(config, k, truth, options.finer_dt_factor);
       CurveSpec& spec = c.curves[k];
       spec.file = write_synthetic(config, k, doc, options.noise_N, static_cast<std::uint64_t>(seed), options.work_dir);
       spec.axis_column = spec.force_column = spec.segment = "";

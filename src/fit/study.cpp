@@ -59,6 +59,7 @@ struct Base {
   std::string path;
   std::string text;
   json doc;
+  std::vector<std::string> set_keys;  // the keys --set gave
   afm::Scene scene;
   double limit_s = 0.0;  // stability limit of dt
   double dt_s = 0.0;     // the scene's dt (given or automatic)
@@ -77,8 +78,11 @@ Base load_base(const std::string& path, const std::vector<io::SceneOverride>& ov
   } catch (const json::parse_error& e) {
     throw InputError(path, "", std::string("not valid JSON: ") + e.what());
   }
-  for (const io::SceneOverride& o : overrides) io::set_dotted(b.doc, o.key, o.value, path);
-  b.scene = io::read_scene_json(b.doc, path, b.text);
+  for (const io::SceneOverride& o : overrides) {
+    io::set_dotted(b.doc, o.key, o.value, path);
+    b.set_keys.push_back(o.key);
+  }
+  b.scene = io::read_scene_json(b.doc, path, b.text, b.set_keys);
   if (!b.scene.tip || !b.scene.protocol) throw InputError(path, "tip", "the fidelity study needs a scene with a tip and a protocol");
   const dem::TimeStepEstimate e = dem::estimate_time_step(b.scene.dem);
   b.limit_s = e.dt_stability_limit_s;
@@ -233,7 +237,7 @@ double cpu_now() {
 // One forward run; the times cover building the experiment and running it.
 Run run_document(const Base& b, const json& doc, const FidelityOptions& o) {
   Run r;
-  const afm::Scene scene = io::read_scene_json(doc, b.path, b.text);
+  const afm::Scene scene = io::read_scene_json(doc, b.path, b.text, b.set_keys);
   const auto start = Clock::now();
   const double cpu_start = cpu_now();
   try {

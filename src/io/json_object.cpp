@@ -146,7 +146,7 @@ InputError JsonObject::error(const std::string& key, const std::string& problem)
   const std::string dotted = key_path(key);
   std::string where = "key '" + dotted + "'";
   if (source_->was_set_elsewhere(dotted)) {
-    where += " (given on the command line)";
+    where += " (" + source_->set_by + ")";
   } else if (const int line = source_->line_of(dotted); line > 0) {
     where += " (line " + std::to_string(line) + ")";
   }

@@ -224,8 +224,8 @@ void read_cantilever(const JsonObject& c, afm::Scene& scene) {
 }  // namespace
 
 afm::Scene read_scene_json(const json& document, const std::string& path, const std::string& text,
-                           const std::vector<std::string>& set_elsewhere) {
-  auto source = std::make_shared<const JsonSource>(JsonSource{path, text, set_elsewhere});
+                           const std::vector<std::string>& set_elsewhere, const std::string& set_by) {
+  auto source = std::make_shared<const JsonSource>(JsonSource{path, text, set_elsewhere, set_by});
   const JsonObject root(document, source, "");
   afm::Scene scene;
   scene.path = path;

@@ -419,6 +419,22 @@ TEST_F(Fitter, RejectsAnUnknownParameterName) {
   EXPECT_TRUE(contains(message, "unknown parameter")) << message;
 }
 
+// A bad value the configuration puts into the scene is reported at the scene
+// key, as set by the configuration (the scene file's line would mislead).
+TEST_F(Fitter, NamesTheConfigurationForABadValueItSetsInTheScene) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["scene_overrides"]["contact.normal.k_N_m"] = -3.0;
+  const std::string path = write_config("bad_override", config);
+  try {
+    fit::run_fit(fit::read_fit_config(path), fit::FitOptions{});
+    ADD_FAILURE() << "a negative normal stiffness was accepted";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_TRUE(contains(message, "key 'contact.normal.k_N_m' (set by " + path + ")")) << message;
+    EXPECT_TRUE(contains(message, "> 0")) << message;
+  }
+}
+
 TEST_F(Fitter, RejectsReversedBounds) {
   json config = base_config(json::array({{{"method", "ceres"}}}));
   config["parameters"]["hamaker.tip.A_J"] = {{"initial", 5e-19}, {"lower", 2e-17}, {"upper", 2e-19}};

@@ -59,6 +59,7 @@ struct FitConfig {
   std::string dir;                 // its folder: reports are written here
   std::string scene_path;
   nlohmann::json scene_document;   // with the configuration's scene_overrides applied
+  std::vector<std::string> scene_override_keys;  // the keys those overrides set
   std::string scene_text;
   std::vector<CurveSpec> curves;
   ResidualSpec residual;

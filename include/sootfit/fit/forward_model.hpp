@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include "sootfit/afm/experiment.hpp"
 #include "sootfit/fit/fit_config.hpp"
@@ -48,6 +49,16 @@ double estimate_noise(const std::vector<double>& force_N);
 
 // Linear interpolation on a non-decreasing grid, flat beyond its ends.
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at);
+
+// The scene document of curve k at the parameter values theta: the scene file
+// with the curve's scene_overrides and the scene parameters set, and the keys
+// so set (errors at them name the fit configuration, not a line of the scene).
+struct CurveSceneDocument {
+  nlohmann::json document;
+  std::vector<std::string> set_keys;
+};
+CurveSceneDocument curve_scene_document(const FitConfig& config, std::size_t k, const Eigen::VectorXd& theta);
+afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& scene);
 
 class ForwardModel {
  public:

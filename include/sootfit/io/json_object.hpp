@@ -37,6 +37,7 @@ struct JsonSource {
   std::string file;
   std::string text;
   std::vector<std::string> set_elsewhere;  // dotted keys; a key below one of them counts too
+  std::string set_by = "given on the command line";  // where those came from, for messages
   int line_of(const std::string& dotted_key) const;
   bool was_set_elsewhere(const std::string& dotted_key) const;
 };

@@ -23,10 +23,11 @@ afm::Scene read_scene(const std::string& path, const std::vector<SceneOverride>&
 
 // The same from an already parsed document (the fitter edits parameters in
 // place); `path` names the file for messages and relative aggregate paths.
-// Errors at the keys in `set_elsewhere` (or below them) say that the value
-// came from the command line instead of giving a line of the file.
+// Errors at the keys in `set_elsewhere` (or below them) say where the value
+// came from (`set_by`) instead of giving a line of the file.
 afm::Scene read_scene_json(const nlohmann::json& document, const std::string& path, const std::string& text,
-                           const std::vector<std::string>& set_elsewhere = {});
+                           const std::vector<std::string>& set_elsewhere = {},
+                           const std::string& set_by = "given on the command line");
 
 // Sets a dotted key in a JSON document, creating objects along the way.
 void set_dotted(nlohmann::json& document, const std::string& dotted_key, const nlohmann::json& value,
