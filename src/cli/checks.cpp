@@ -76,4 +76,19 @@ void check_output_file(const std::string& option, const std::string& path) {
                      "cannot write in " + existing.string() + " (for " + path + "): " + std::strerror(errno));
 }
 
+void check_distinct_files(const std::vector<NamedFile>& files) {
+  const auto resolved = [](const std::string& path) {
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(path, ec);  // follows links, for the parts that exist
+    return ec ? fs::absolute(path).lexically_normal() : canonical;
+  };
+  for (std::size_t a = 0; a < files.size(); ++a) {
+    for (std::size_t b = a + 1; b < files.size(); ++b) {
+      if (resolved(files[a].path) == resolved(files[b].path))
+        throw InputError(kCommandLine, files[b].option,
+                         files[b].path + " is also the file of " + files[a].option + ": expected a different file");
+    }
+  }
+}
+
 }  // namespace sootfit::cli

@@ -2,6 +2,7 @@
 // Checks of command-line values shared by the subcommands: each failure is an
 // InputError that names the option and says what is expected (exit code 2).
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -34,5 +35,16 @@ dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target);
 // made by the writer), so that a long run does not end in an unwritable
 // path. Creates nothing. Throws InputError naming the option and the path.
 void check_output_file(const std::string& option, const std::string& path);
+
+// A file a command reads or writes, named by the option that gave it.
+struct NamedFile {
+  std::string option;  // "-o", "--necks-out", "--aggregate", ...
+  std::string path;
+};
+
+// Before any work is done: no two of these name the same file (one output
+// would replace another, or an input, when it is written). Throws
+// InputError naming both options.
+void check_distinct_files(const std::vector<NamedFile>& files);
 
 }  // namespace sootfit::cli

@@ -133,6 +133,10 @@ void check(const DepositCliOptions& o) {
   check_output_file("-o", o.out);
   check_output_file("-o", summary_path_for(o.out).string());
   if (o.necks_out) check_output_file("--necks-out", *o.necks_out);
+  std::vector<NamedFile> files = {{"-o", o.out}, {"-o (its summary)", summary_path_for(o.out).string()}};
+  if (o.necks_out) files.push_back({"--necks-out", *o.necks_out});
+  if (o.aggregate) files.insert(files.begin(), {"--aggregate", *o.aggregate});
+  check_distinct_files(files);
 }
 
 // A rest window longer than the time limit means the run can only end at

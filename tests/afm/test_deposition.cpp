@@ -232,7 +232,8 @@ TEST_F(Deposition, BadInputExitsWithCode2) {
 // Refused before the run starts, each naming its option: an unwritable output
 // (a folder under a file) for -o and for --necks-out, a negative value of an
 // unsigned option (which would wrap round) and a generator target out of
-// reach. Nothing is written.
+// reach, and two options naming one file (an output would replace the input
+// aggregate, or another output). Nothing is written.
 TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
   sootfit::test::write_text(dir_ / "a_file", "not a folder\n");
   const std::string out = (dir_ / "x.vtk").string(), blocked = (dir_ / "a_file" / "y.csv").string();
@@ -243,6 +244,11 @@ TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
       {{kScene, "-q", "-n", "20", "--seed", "-1", "-o", out}, "--seed"},
       {{kScene, "-q", "-n", "20", "--rest-steps", "-1", "-o", out}, "--rest-steps"},
       {{kScene, "-q", "-n", "100", "--df", "2.9", "-o", out}, "--df/--kf"},
+      {{kScene, "-q", "-n", "20", "-o", out, "--necks-out", (dir_ / "x.summary.json").string()},
+       "--necks-out: " + (dir_ / "x.summary.json").string() + " is also the file of -o (its summary)"},
+      {{kScene, "-q", "-n", "20", "-o", out, "--necks-out", (dir_ / "sub" / ".." / "x.vtk").string()},
+       "is also the file of -o"},
+      {{kScene, "-q", "--aggregate", (dir_ / "x.vtk").string(), "-o", out}, "-o: " + out + " is also the file of --aggregate"},
   };
   for (const auto& [args, mention] : cases) {
     const RunResult r = run_deposit(args);
