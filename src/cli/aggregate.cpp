@@ -89,8 +89,10 @@ int run_aggregate(const AggregateOptions& o) {
   std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed(o.df, 4)
             << ", kf = " << fixed(o.kf, 4) << "\n"
             << "measured: Df = " << fixed(aggregate.fitted_df, 4) << ", kf = " << fixed(aggregate.fitted_kf, 4)
-            << " (fit of ln N vs ln(Rg/R) over the " << fitted_clusters << " sub-clusters of at least "
-            << dem::default_fit_min_size(o.n) << " spheres it was built from: the construction's check), Rg = " << rg
+            << (fitted_clusters >= 2 ? " (fit of ln N vs ln(Rg/R) over the " + std::to_string(fitted_clusters) + " sub-clusters"
+                                     : std::string(" (no fit: fewer than 2 sub-clusters"))
+            << " of at least " << dem::default_fit_min_size(o.n)
+            << " spheres it was built from: the construction's check), Rg = " << rg
             << " = " << fixed(aggregate.rg_m / o.radius_m, 4) << " R\n"
             << "geometry: correlation dimension " << fixed(correlation_df, 4)
             << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction; "
