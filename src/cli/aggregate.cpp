@@ -3,7 +3,6 @@
 // tunable PC + CC aggregation (dem/aggregate_generator.hpp), written in units
 // of R, with its measured Df, kf and Rg printed and in <OUT stem>.summary.json.
 #include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -16,6 +15,7 @@
 #include "commands.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 
@@ -33,12 +33,6 @@ struct AggregateOptions {
   std::optional<std::string> format;
 };
 
-std::string fixed(double value, int digits) {
-  if (!std::isfinite(value)) return "n/a";
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", digits, value);
-  return text;
-}
 
 // Above this N the O(N^2) correlation dimension is not computed (2e8 pairs,
 // a few seconds).
@@ -84,17 +78,15 @@ int run_aggregate(const AggregateOptions& o) {
       {"output_length_unit_m", o.radius_m},
   };
   write_file_atomic(summary_file, summary.dump(2) + "\n");
-  char rg[64];
-  std::snprintf(rg, sizeof rg, "%.6g m", aggregate.rg_m);
-  std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed(o.df, 4)
-            << ", kf = " << fixed(o.kf, 4) << "\n"
-            << "measured: Df = " << fixed(aggregate.fitted_df, 4) << ", kf = " << fixed(aggregate.fitted_kf, 4)
+  std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed_text(o.df, 4)
+            << ", kf = " << fixed_text(o.kf, 4) << "\n"
+            << "measured: Df = " << fixed_text(aggregate.fitted_df, 4) << ", kf = " << fixed_text(aggregate.fitted_kf, 4)
             << (fitted_clusters >= 2 ? " (fit of ln N vs ln(Rg/R) over the " + std::to_string(fitted_clusters) + " sub-clusters"
                                      : std::string(" (no fit: fewer than 2 sub-clusters"))
             << " of at least " << dem::default_fit_min_size(o.n)
-            << " spheres it was built from: the construction's check), Rg = " << rg
-            << " = " << fixed(aggregate.rg_m / o.radius_m, 4) << " R\n"
-            << "geometry: correlation dimension " << fixed(correlation_df, 4)
+            << " spheres it was built from: the construction's check), Rg = " << number_text(aggregate.rg_m) << " m"
+            << " = " << fixed_text(aggregate.rg_m / o.radius_m, 4) << " R\n"
+            << "geometry: correlation dimension " << fixed_text(correlation_df, 4)
             << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction; "
                "for Df 1.8, kf 1.3 the mean over seeds is within 5 % of Df from N = 100 on)\n"
             << "written to " << o.out << " (" << io::to_string(format) << ", coordinates in units of R = " << o.radius_m

@@ -17,13 +17,6 @@ namespace sootfit::cli {
 
 namespace fs = std::filesystem;
 
-std::string number(double value) {
-  std::ostringstream o;
-  o.precision(6);
-  o << value;
-  return o.str();
-}
-
 CLI::Option* non_negative(CLI::Option* option) {
   return option->check(CLI::Validator(
       [](const std::string& text) {
@@ -41,12 +34,12 @@ void check_fractal_target(const dem::AggregateTarget& t, const std::string& radi
   if (t.n < 2) throw InputError(kCommandLine, "-n", "expected at least 2 particles, got " + std::to_string(t.n));
   if (const auto problem = limits::generator_problem(t.n)) throw InputError(kCommandLine, "-n", *problem);
   if (!(t.fractal_dimension > 1.0 && t.fractal_dimension < 3.0))
-    throw InputError(kCommandLine, "--df", "expected a fractal dimension in (1, 3), got " + number(t.fractal_dimension));
+    throw InputError(kCommandLine, "--df", "expected a fractal dimension in (1, 3), got " + number_text(t.fractal_dimension));
   if (!(t.prefactor > 0.0) || !std::isfinite(t.prefactor))
-    throw InputError(kCommandLine, "--kf", "expected a positive, finite prefactor, got " + number(t.prefactor));
+    throw InputError(kCommandLine, "--kf", "expected a positive, finite prefactor, got " + number_text(t.prefactor));
   if (!radius_option.empty() && !(t.radius_m >= 1e-10 && t.radius_m <= 1e-2))
     throw InputError(kCommandLine, radius_option,
-                     "expected a particle radius in metres from 1e-10 to 1e-2, got " + number(t.radius_m));
+                     "expected a particle radius in metres from 1e-10 to 1e-2, got " + number_text(t.radius_m));
 }
 
 dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target) {

@@ -6,15 +6,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 
 namespace sootfit::cli {
 
 // The "file" that command-line errors name.
 inline const std::string kCommandLine = "command line";
-
-// "1e-09", "0.3": a value as the user would type it, for messages.
-std::string number(double value);
 
 // Accepts only a plain non-negative integer that fits in 64 bits for an
 // option read into an unsigned integer (a minus sign would otherwise wrap

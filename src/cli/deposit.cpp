@@ -119,16 +119,16 @@ void check(const DepositCliOptions& o) {
   if (o.rotation && o.rotation_seed)
     throw InputError(kCommandLine, "--rotation", "give either --rotation or --rotation-seed, not both");
   if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
-    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number(o.speed_m_s));
+    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number_text(o.speed_m_s));
   if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
-    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number(o.start_gap_R));
+    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number_text(o.start_gap_R));
   if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
-    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number(o.ke_per_particle_J));
+    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number_text(o.ke_per_particle_J));
   if (o.rest_steps < 1) throw InputError(kCommandLine, "--rest-steps", "expected at least 1 step");
   if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
-    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number(o.rest_displacement_m));
+    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number_text(o.rest_displacement_m));
   if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
-    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number(o.max_time_s));
+    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number_text(o.max_time_s));
   io::format_from_extension(o.out);  // a known extension before any folder is made
   check_output_file("-o", o.out);
   check_output_file("-o", summary_path_for(o.out).string());
@@ -144,8 +144,8 @@ void check(const DepositCliOptions& o) {
 // Known once the scene gives dt (0 when the simulation chooses it).
 void warn_if_rest_window_exceeds_limit(const DepositCliOptions& o, double dt_s) {
   if (dt_s > 0.0 && static_cast<double>(o.rest_steps) * dt_s > o.max_time_s)
-    std::cerr << "warning: deposit: --rest-steps " << o.rest_steps << " steps of " << number(dt_s)
-              << " s last longer than --max-time-s " << number(o.max_time_s)
+    std::cerr << "warning: deposit: --rest-steps " << o.rest_steps << " steps of " << number_text(dt_s)
+              << " s last longer than --max-time-s " << number_text(o.max_time_s)
               << " s: the run will end at the time limit, not at rest\n";
 }
 

@@ -6,15 +6,14 @@
 #include <filesystem>
 #include <iterator>
 
+#include "sootfit/core/number_text.hpp"
+
 namespace sootfit::limits {
 
 namespace {
 
-std::string number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3g", value);
-  return text;
-}
+// Three digits are enough for estimates.
+std::string number(double value) { return number_text(value, 3); }
 
 std::string with_unit(double value, const char* unit) {
   char text[48];

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
 
 #include "sootfit/io/json_object.hpp"
@@ -22,12 +23,6 @@ const std::vector<std::string>& nlopt_method_names() {
 }
 
 namespace {
-
-std::string number_text(double v) {
-  std::ostringstream o;
-  o << v;
-  return o.str();
-}
 
 std::string resolve(const std::string& base_file, const std::string& relative) {
   return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();

@@ -18,6 +18,7 @@
 
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "text.hpp"
 
@@ -31,13 +32,6 @@ using text::trim;
 
 // The offending field, trimmed and quoted, for a message.
 std::string backticked(std::string_view s) { return text::backticked(trim(s)); }
-
-std::string number_text(double value) {
-  std::ostringstream out;
-  out.imbue(std::locale::classic());
-  out << std::setprecision(17) << value;
-  return out.str();
-}
 
 // Reads a file line by line and counts lines, so that every error names one.
 class LineReader {
@@ -223,7 +217,7 @@ void check_length_unit(const std::string& path, double length_unit_m) {
   if (!(length_unit_m > 0.0) || !std::isfinite(length_unit_m))
     throw InputError(path, "",
                      "the length unit must be a positive, finite number of metres, got " +
-                         number_text(length_unit_m));
+                         number_text(length_unit_m, 17));
 }
 
 void write_points(std::ostream& out, const Points& points, AggregateFormat format) {

@@ -36,10 +36,10 @@ add_compile_options(-fno-math-errno)
 # that comes to call code in another file gives an undefined reference when
 # the harnesses link: add that file here.
 set(SOOTFIT_FUZZ_LIB_SOURCES
-  src/core/atomic_file.cpp src/core/resource_limits.cpp
+  src/core/atomic_file.cpp src/core/number_text.cpp src/core/resource_limits.cpp
   src/io/aggregate_io.cpp src/io/json_object.cpp src/io/measured_curve.cpp
   src/io/scene_blocks.cpp src/io/scene_reader.cpp
-  src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
+  src/dem/air_drag.cpp src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
   src/afm/protocol.cpp src/afm/tip.cpp
   src/fit/features.cpp src/fit/fit_config.cpp)
 list(TRANSFORM SOOTFIT_FUZZ_LIB_SOURCES PREPEND ${SOOTFIT_ROOT}/)
