@@ -99,6 +99,11 @@ bool touches(const Vec3& p, const Vec3& q) {
   return std::abs((p - q).norm() - kContact) <= kTouchTolerance * kContact;
 }
 
+// True when a sphere at p would overlap one of the spheres at x.
+bool overlaps_any(const Vec3& p, const std::vector<Vec3>& x) {
+  return std::any_of(x.begin(), x.end(), [&](const Vec3& q) { return (p - q).squaredNorm() < kMinDistance * kMinDistance; });
+}
+
 struct Builder {
   std::vector<double> rg2_target;  // target Rg^2 / R^2 = (n / kf)^(2 / Df), index n
   Random rng;
@@ -143,14 +148,7 @@ struct Builder {
         if (!(r2 > 0.0)) continue;
         const Vec3 p = cm + along * e + std::sqrt(r2) * random_perpendicular(e, rng);
         if (!touches(p, xj)) continue;
-        bool overlap = false;
-        for (const Vec3& q : x) {
-          if ((p - q).squaredNorm() < kMinDistance * kMinDistance) {
-            overlap = true;
-            break;
-          }
-        }
-        if (overlap) continue;
+        if (overlaps_any(p, x)) continue;
         x.push_back(p);
         placed = true;
       }
@@ -175,14 +173,7 @@ struct Builder {
       const Vec3 p = xj + kContact * random_direction(rng);
       const double miss = std::abs((p - cm).norm() - gamma);
       if (miss >= best_miss || !touches(p, xj)) continue;
-      bool overlap = false;
-      for (const Vec3& q : x) {
-        if ((p - q).squaredNorm() < kMinDistance * kMinDistance) {
-          overlap = true;
-          break;
-        }
-      }
-      if (overlap) continue;
+      if (overlaps_any(p, x)) continue;
       best_miss = miss;
       best = p;
     }
