@@ -2,34 +2,50 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace sootfit::fit {
 
 namespace {
 
-// The name of one feature on a displacement axis and on a time axis.
-struct AxisNames {
+// One feature: its name on a displacement axis and on a time axis, and the
+// default scale of its residual, sigma = max(relative |measured|,
+// noise_multiple noise, floor), the floor in the unit of the name.
+struct FeatureRule {
   std::string displacement;
   std::string time;
+  double relative;
+  double noise_multiple;
+  double floor_displacement;
+  double floor_time;
 };
 
-const std::vector<AxisNames>& name_table() {
-  static const std::vector<AxisNames> table = {{"max_compression_force_N", "max_compression_force_N"},
-                                               {"max_pull_force_N", "max_pull_force_N"},
-                                               {"rupture_count", "rupture_count"},
-                                               {"mean_rupture_drop_N", "mean_rupture_drop_N"},
-                                               {"work_of_detachment_J", "impulse_of_detachment_N_s"},
-                                               {"detachment_distance_m", "detachment_duration_s"}};
+// The floors on a time axis. The time-axis curves sootfit fits are its own
+// simulations: sampled every 1.6e-11 s (data/curves/README.md) to 6e-11 s
+// (the published run), with detachments of about 1e-8 s and impulses of about
+// 1e-18 N s. A duration is not resolved more finely than a few samples:
+// 1e-10 s, which is also 0.025-2 nm of travel at the scenes' tip speeds
+// (0.25-20 m/s), the order of the 1 nm floor of the distance. The impulse
+// floor is those curves' noise level, 1e-11 N, over that time: 1e-21 N s.
+// A rupture count is known to one rupture.
+const std::vector<FeatureRule>& name_table() {
+  static const std::vector<FeatureRule> table = {
+      {"max_compression_force_N", "max_compression_force_N", 0.05, 2.0, 0.0, 0.0},
+      {"max_pull_force_N", "max_pull_force_N", 0.05, 2.0, 0.0, 0.0},
+      {"rupture_count", "rupture_count", 0.0, 0.0, 1.0, 1.0},
+      {"mean_rupture_drop_N", "mean_rupture_drop_N", 0.1, 2.0, 0.0, 0.0},
+      {"work_of_detachment_J", "impulse_of_detachment_N_s", 0.1, 0.0, 1e-21, 1e-21},
+      {"detachment_distance_m", "detachment_duration_s", 0.05, 0.0, 1e-9, 1e-10}};
   return table;
 }
 
-const std::string& name_on(AxisMapping axis, const AxisNames& names) {
+const std::string& name_on(AxisMapping axis, const FeatureRule& names) {
   return axis == AxisMapping::Time ? names.time : names.displacement;
 }
 
 std::vector<std::string> names_on(AxisMapping axis) {
   std::vector<std::string> out;
-  for (const AxisNames& names : name_table()) out.push_back(name_on(axis, names));
+  for (const FeatureRule& names : name_table()) out.push_back(name_on(axis, names));
   return out;
 }
 
@@ -65,7 +81,7 @@ const std::vector<std::string>& feature_names(AxisMapping axis) {
 }
 
 std::string feature_name_on(AxisMapping axis, const std::string& name) {
-  for (const AxisNames& names : name_table()) {
+  for (const FeatureRule& names : name_table()) {
     if (names.displacement == name || names.time == name) return name_on(axis, names);
   }
   return "";
@@ -102,22 +118,12 @@ std::map<std::string, double> curve_features(const std::vector<double>& x, const
 }
 
 double default_feature_sigma(const std::string& name, double measured, double noise) {
-  const double m = std::abs(measured);
-  if (name == "rupture_count") return 1.0;
-  if (name == "max_compression_force_N" || name == "max_pull_force_N") return std::max(2.0 * noise, 0.05 * m);
-  if (name == "mean_rupture_drop_N") return std::max(2.0 * noise, 0.1 * m);
-  if (name == "work_of_detachment_J") return std::max(0.1 * m, 1e-21);
-  if (name == "detachment_distance_m") return std::max(0.05 * m, 1e-9);
-  // The floors on a time axis. The time-axis curves sootfit fits are its own
-  // simulations: sampled every 1.6e-11 s (data/curves/README.md) to 6e-11 s
-  // (the published run), with detachments of about 1e-8 s and impulses of
-  // about 1e-18 N s. A duration is not resolved more finely than a few
-  // samples: 1e-10 s, which is also 0.025-2 nm of travel at the scenes' tip
-  // speeds (0.25-20 m/s), the order of the 1 nm floor of the distance. The
-  // impulse floor is those curves' noise level, 1e-11 N, over that time:
-  // 1e-21 N s.
-  if (name == "impulse_of_detachment_N_s") return std::max(0.1 * m, 1e-21);
-  return std::max(0.05 * m, 1e-10);  // detachment duration
+  for (const FeatureRule& rule : name_table()) {
+    if (name != rule.displacement && name != rule.time) continue;
+    const double floor = name == rule.time ? rule.floor_time : rule.floor_displacement;
+    return std::max({rule.relative * std::abs(measured), rule.noise_multiple * noise, floor});
+  }
+  throw std::invalid_argument("default_feature_sigma: no feature is called '" + name + "'");
 }
 
 }  // namespace sootfit::fit

@@ -734,6 +734,18 @@ TEST_F(Fitter, DefaultFeatureScalesHaveFloorsInTheFeaturesUnits) {
   EXPECT_DOUBLE_EQ(fit::default_feature_sigma("detachment_duration_s", 2e-8, kNoise), 1e-9);
 }
 
+// The force features: 5 % (peaks) and 10 % (rupture drops) of the measured
+// value, but never below twice the noise level (kNoise = 1e-11 N); a rupture
+// count is known to one rupture.
+TEST_F(Fitter, DefaultForceFeatureScalesStayAboveTheNoise) {
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("max_pull_force_N", 1e-9, kNoise), 5e-11);
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("max_compression_force_N", 1e-10, kNoise), 2e-11);
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("mean_rupture_drop_N", 3e-10, kNoise), 3e-11);
+  EXPECT_DOUBLE_EQ(fit::default_feature_sigma("mean_rupture_drop_N", 1e-10, kNoise), 2e-11);
+  EXPECT_EQ(fit::default_feature_sigma("rupture_count", 12.0, kNoise), 1.0);
+  EXPECT_THROW(fit::default_feature_sigma("pull_off_force_N", 1.0, kNoise), std::invalid_argument);
+}
+
 // White noise of sigma 1e-11 N on a smooth ramp with five large steps (0.3 nN
 // each, 30 sigma): the ramp only shifts the point differences by a constant
 // (removed by the median) and the steps are five outliers among 3999
