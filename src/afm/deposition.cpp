@@ -5,8 +5,10 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/random.hpp"
 
 namespace sootfit::afm {
@@ -119,7 +121,11 @@ DepositionResult deposit(const Scene& scene, const DepositionOptions& o) {
   dem::Simulation& sim = *result.simulation;
   result.dt_s = sim.dt_s();
   result.initial_necks = neck_pairs(sim);
-  result.max_steps = static_cast<std::uint64_t>(std::ceil(o.max_time_s / result.dt_s));
+  const double max_steps = std::ceil(o.max_time_s / result.dt_s);
+  if (!(max_steps < 1.8e19))  // beyond 64 bits the conversion would be undefined
+    throw std::invalid_argument("deposit: the time limit " + number_text(o.max_time_s) + " s is too many steps of " +
+                                number_text(result.dt_s) + " s");
+  result.max_steps = static_cast<std::uint64_t>(max_steps);
 
   const double mass = spec.particles.mass_kg();
   const double inertia = spec.particles.inertia_kg_m2();

@@ -22,7 +22,9 @@
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
+#include "sootfit/dem/time_step.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
@@ -135,15 +137,46 @@ void check(const DepositCliOptions& o) {
   if (o.necks_out) check_output_file("--necks-out", *o.necks_out);
   std::vector<NamedFile> files = {{"-o", o.out}, {"-o (its summary)", summary_path_for(o.out).string()}};
   if (o.necks_out) files.push_back({"--necks-out", *o.necks_out});
-  if (o.aggregate) files.insert(files.begin(), {"--aggregate", *o.aggregate});
+  if (o.aggregate) {
+    files.insert(files.begin(), {"--aggregate", *o.aggregate});
+    // The summary `sootfit aggregate` wrote beside it, kept too.
+    const std::string input_summary = summary_path_for(*o.aggregate).string();
+    if (fs::exists(input_summary)) files.insert(files.begin() + 1, {"--aggregate (its summary)", input_summary});
+  }
   check_distinct_files(files);
+}
+
+// The time limit allows a run of so many steps: refused, naming
+// --max-time-s, beyond the accepted run time (resource_limits.hpp).
+void check_run_length(const DepositCliOptions& o, std::size_t particles, double dt_s) {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return;  // the simulation reports a scene without a step
+  const double steps = std::ceil(o.max_time_s / dt_s);
+  if (const auto problem = limits::run_time_problem(static_cast<double>(particles), steps))
+    throw InputError(kCommandLine, "--max-time-s",
+                     "at most " + number_text(o.max_time_s) + " s in steps of " + number_text(dt_s) + " s: " + *problem);
+}
+
+// Without gravity only the substrate's Hamaker attraction brings down an
+// aggregate that starts at rest: refused, naming --speed, when the start gap
+// is beyond its reach.
+void check_it_can_land(const DepositCliOptions& o, const afm::Scene& scene) {
+  if (o.speed_m_s > 0.0) return;
+  const double gap_m = o.start_gap_R * scene.dem.particles.radius_m;
+  const auto& hamaker = scene.dem.substrate->hamaker;
+  if (hamaker && gap_m < hamaker->cutoff_gap_m) return;
+  const std::string reach = hamaker ? "beyond the reach of the substrate's Hamaker attraction (cut-off gap " +
+                                          number_text(hamaker->cutoff_gap_m) + " m)"
+                                    : "and the substrate has no Hamaker attraction";
+  throw InputError(kCommandLine, "--speed",
+                   "with --speed 0 the aggregate starts at rest " + number_text(gap_m) + " m above the substrate, " +
+                       reach + ", and nothing else pulls it down (the model has no gravity): give a downward speed" +
+                       (hamaker ? " or a smaller --start-gap" : ""));
 }
 
 // A rest window longer than the time limit means the run can only end at
 // the limit (fine for a short look, not for a deposition): say so up front.
-// Known once the scene gives dt (0 when the simulation chooses it).
 void warn_if_rest_window_exceeds_limit(const DepositCliOptions& o, double dt_s) {
-  if (dt_s > 0.0 && static_cast<double>(o.rest_steps) * dt_s > o.max_time_s)
+  if (static_cast<double>(o.rest_steps) * dt_s > o.max_time_s)
     std::cerr << "warning: deposit: --rest-steps " << o.rest_steps << " steps of " << number_text(dt_s)
               << " s last longer than --max-time-s " << number_text(o.max_time_s)
               << " s: the run will end at the time limit, not at rest\n";
@@ -194,11 +227,14 @@ int run_deposit(const DepositCliOptions& o) {
               {"measured_df", generated.fitted_df}, {"measured_kf", generated.fitted_kf}, {"rg_m", generated.rg_m}};
   }
   const afm::Scene scene = io::read_scene(o.scene, overrides);
-  warn_if_rest_window_exceeds_limit(o, scene.dem.dt_s);
+  const double dt_s = dem::time_step_of(scene.dem);
+  check_run_length(o, scene.dem.positions_m.size(), dt_s);
+  warn_if_rest_window_exceeds_limit(o, dt_s);
   for (const std::string& w : scene.warnings) std::cerr << "warning: " << o.scene << ": " << w << "\n";
   if (!scene.dem.substrate) {
     throw InputError(o.scene, "substrate", "deposition needs a substrate to land on: the scene has no \"substrate\" block");
   }
+  check_it_can_land(o, scene);
 
   afm::DepositionOptions options;
   if (o.rotation) options.rotation_vector_rad = rotation_vector;
@@ -287,10 +323,18 @@ int run_deposit(const DepositCliOptions& o) {
     return 130;
   }
   if (!result.came_to_rest) {
-    std::cerr << "warning: deposit: the aggregate did not come to rest within " << o.max_time_s
-              << " s (kinetic energy per particle " << result.final_ke_per_particle_J << " J at the end, threshold "
-              << o.ke_per_particle_J << " J, to be held for " << o.rest_steps << " steps with no particle moving more than "
-              << o.rest_displacement_m << " m); the output holds the state at the time limit (--max-time-s)\n";
+    std::string why;
+    if (rest.touching == 0) {
+      why = "no particle touches the substrate at the end (it bounced off, or has not landed yet)";
+    } else if (result.final_ke_per_particle_J > o.ke_per_particle_J) {
+      why = "kinetic energy per particle " + number_text(result.final_ke_per_particle_J) +
+            " J at the end, above the threshold " + number_text(o.ke_per_particle_J) + " J";
+    } else {
+      why = "the kinetic energy is below the threshold at the end, but the " + std::to_string(o.rest_steps) +
+            " steps with no particle moving more than " + number_text(o.rest_displacement_m) + " m were not completed";
+    }
+    std::cerr << "warning: deposit: the aggregate did not come to rest within " << number_text(o.max_time_s)
+              << " s: " << why << "; the output holds the state at the time limit (--max-time-s)\n";
   }
   return 0;
 }

@@ -124,4 +124,8 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
   return e;
 }
 
+double time_step_of(const SimulationSpec& spec) {
+  return spec.dt_s > 0.0 ? spec.dt_s : estimate_time_step(spec).dt_recommended_s;
+}
+
 }  // namespace sootfit::dem

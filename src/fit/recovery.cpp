@@ -25,7 +25,7 @@ CurveSceneDocument truth_document(const FitConfig& config, std::size_t k, const 
   nlohmann::json& doc = truth_scene.document;
   if (factor != 1.0) {
     const afm::Scene scene = read_curve_scene(config, truth_scene);
-    const double dt = scene.dem.dt_s > 0 ? scene.dem.dt_s : dem::estimate_time_step(scene.dem).dt_recommended_s;
+    const double dt = dem::time_step_of(scene.dem);
     const auto scaled = [&](const std::string& key, double fallback) {
       const nlohmann::json* v = io::find_dotted(doc, key);
       const double base = v && v->is_number() ? v->get<double>() : fallback;

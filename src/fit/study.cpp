@@ -86,7 +86,7 @@ Base load_base(const std::string& path, const std::vector<io::SceneOverride>& ov
   if (!b.scene.tip || !b.scene.protocol) throw InputError(path, "tip", "the fidelity study needs a scene with a tip and a protocol");
   const dem::TimeStepEstimate e = dem::estimate_time_step(b.scene.dem);
   b.limit_s = e.dt_stability_limit_s;
-  b.dt_s = b.scene.dem.dt_s > 0.0 ? b.scene.dem.dt_s : e.dt_recommended_s;
+  b.dt_s = dem::time_step_of(b.scene.dem);
   return b;
 }
 

@@ -296,7 +296,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     scene.dem.dt_s = time.number("dt_s", Range::positive());
   }
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
-  const double dt = scene.dem.dt_s > 0.0 ? scene.dem.dt_s : dem::estimate_time_step(scene.dem).dt_recommended_s;
+  const double dt = dem::time_step_of(scene.dem);
   if (time.has("steps") && time.has("duration_s")) throw time.error("steps", "give either steps or duration_s, not both");
   if (time.has("steps")) {
     scene.steps = static_cast<std::uint64_t>(time.integer("steps", 0, INT64_MAX));

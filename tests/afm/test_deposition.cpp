@@ -232,11 +232,16 @@ TEST_F(Deposition, BadInputExitsWithCode2) {
 // Refused before the run starts, each naming its option: an unwritable output
 // (a folder under a file) for -o and for --necks-out, a negative value of an
 // unsigned option (which would wrap round) and a generator target out of
-// reach, and two options naming one file (an output would replace the input
-// aggregate, or another output). Nothing is written.
+// reach, two options naming one file (an output would replace the input
+// aggregate, its summary, or another output), a time limit beyond the
+// accepted run time and a start from rest out of the substrate's reach.
+// Nothing is written.
 TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
   sootfit::test::write_text(dir_ / "a_file", "not a folder\n");
   const std::string out = (dir_ / "x.vtk").string(), blocked = (dir_ / "a_file" / "y.csv").string();
+  // A free aggregate as `sootfit aggregate` leaves it: the file and its summary.
+  const std::string free_aggregate = (dir_ / "free.txt").string();
+  ASSERT_EQ(sootfit::test::run_sootfit({"aggregate", "-n", "20", "-o", free_aggregate}, dir_).exit_code, 0);
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{kScene, "-q", "-n", "20", "-o", (dir_ / "a_file" / "x.vtk").string()}, "-o: cannot create the folder"},
       {{kScene, "-q", "-n", "20", "-o", out, "--necks-out", blocked}, "--necks-out: cannot create the folder"},
@@ -249,6 +254,14 @@ TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
       {{kScene, "-q", "-n", "20", "-o", out, "--necks-out", (dir_ / "sub" / ".." / "x.vtk").string()},
        "is also the file of -o"},
       {{kScene, "-q", "--aggregate", (dir_ / "x.vtk").string(), "-o", out}, "-o: " + out + " is also the file of --aggregate"},
+      {{kScene, "-q", "--aggregate", free_aggregate, "-o", (dir_ / "free.vtk").string()},
+       "-o (its summary): " + (dir_ / "free.summary.json").string() + " is also the file of --aggregate (its summary)"},
+      // 1e6 s in steps of 5e-14 s: 2e19 steps, more than 64 bits count, and
+      // far beyond the accepted run time.
+      {{kScene, "-q", "-n", "20", "--max-time-s", "1e6", "-o", out}, "--max-time-s: at most 1e+06 s in steps of 5e-14 s"},
+      // Starting at rest 28 nm up, beyond the 14 nm reach of the Hamaker
+      // attraction, with no gravity: it could never land.
+      {{kScene, "-q", "-n", "20", "--speed", "0", "--start-gap", "2", "-o", out}, "--speed: with --speed 0"},
   };
   for (const auto& [args, mention] : cases) {
     const RunResult r = run_deposit(args);
@@ -257,6 +270,7 @@ TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
   }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(dir_ / "x.summary.json"));
+  EXPECT_FALSE(fs::exists(dir_ / "free.vtk"));
 }
 
 }  // namespace

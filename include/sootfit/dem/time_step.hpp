@@ -34,4 +34,8 @@ inline constexpr double kRecommendedFractionOfLimit = 0.5;
 
 TimeStepEstimate estimate_time_step(const SimulationSpec& spec);
 
+// The step a simulation of `spec` runs with: spec.dt_s when given, else the
+// recommended one (infinite when no spring or damper is enabled).
+double time_step_of(const SimulationSpec& spec);
+
 }  // namespace sootfit::dem
