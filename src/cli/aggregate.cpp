@@ -38,6 +38,27 @@ struct AggregateOptions {
 // a few seconds).
 constexpr int kMaxCorrelationParticles = 20000;
 
+// The output format: --format, or the extension of -o. `deposit --aggregate`
+// and the scenes' default read a file by its extension, so a --format that
+// contradicts a known extension is refused; with another extension --format
+// is needed.
+io::AggregateFormat chosen_format(const AggregateOptions& o) {
+  std::optional<io::AggregateFormat> by_extension;
+  try {
+    by_extension = io::format_from_extension(o.out);
+  } catch (const InputError&) {
+    if (!o.format) throw;
+  }
+  if (!o.format) return *by_extension;
+  const io::AggregateFormat format = io::aggregate_format_from_string(*o.format, kCommandLine, "--format");
+  if (by_extension && *by_extension != format)
+    throw InputError(kCommandLine, "--format",
+                     "--format " + io::to_string(format) + " contradicts the extension of " + o.out + ", which is read as " +
+                         io::to_string(*by_extension) + ": expected --format " + io::to_string(*by_extension) +
+                         " or a file name with the extension of the format");
+  return format;
+}
+
 int run_aggregate(const AggregateOptions& o) {
   dem::AggregateTarget target{o.n};
   target.fractal_dimension = o.df;
@@ -45,8 +66,7 @@ int run_aggregate(const AggregateOptions& o) {
   target.radius_m = o.radius_m;
   target.seed = o.seed;
   check_fractal_target(target, "-R");
-  const io::AggregateFormat format = o.format ? io::aggregate_format_from_string(*o.format, kCommandLine, "--format")
-                                              : io::format_from_extension(o.out);
+  const io::AggregateFormat format = chosen_format(o);
   check_output_file("-o", o.out);
   const std::string summary_file = summary_path_for(o.out).string();
   check_output_file("-o", summary_file);
@@ -108,9 +128,9 @@ Command add_aggregate(CLI::App& app) {
                   "Sphere radius R, m, from 1e-10 to 1e-2 (sets the printed Rg; the file is in units of R)")
       ->capture_default_str();
   non_negative(sub->add_option("--seed", o->seed, "Random seed (same seed, same aggregate)")->capture_default_str());
-  sub->add_option("-o,--out", o->out, "Output file; its extension gives the format unless --format is given")
+  sub->add_option("-o,--out", o->out, "Output file; its extension gives the format (.txt/.dat Mackowski, .vtk, .csv/.xyz)")
       ->required();
-  sub->add_option("--format", o->format, "Output format: mackowski, vtk or xyz (coordinates in units of R)");
+  sub->add_option("--format", o->format, "Output format: mackowski, vtk or xyz (coordinates in units of R); for a file name whose extension does not say it");
   return [sub, o]() { return sub->parsed() ? run_aggregate(*o) : -1; };
 }
 

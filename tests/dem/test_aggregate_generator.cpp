@@ -367,9 +367,9 @@ TEST_F(AggregateGeneratorCli, SameSeedSameBytesDifferentSeedDifferent) {
   EXPECT_TRUE(a.starts_with("# vtk DataFile Version")) << a.substr(0, 100);
   EXPECT_EQ(a, slurp(dir_ / "b.vtk"));
   EXPECT_NE(a, slurp(dir_ / "c.vtk"));
-  // --format beats the extension.
-  ASSERT_EQ(run({"-n", "30", "--format", "xyz", "-o", file("d.txt")}).exit_code, 0);
-  EXPECT_TRUE(slurp(dir_ / "d.txt").starts_with("x,y,z\n"));
+  // --format gives the format of a file whose extension does not.
+  ASSERT_EQ(run({"-n", "30", "--format", "xyz", "-o", file("d.pos")}).exit_code, 0);
+  EXPECT_TRUE(slurp(dir_ / "d.pos").starts_with("x,y,z\n"));
 }
 
 TEST_F(AggregateGeneratorCli, BadOptionsExitWithTwo) {
@@ -388,6 +388,8 @@ TEST_F(AggregateGeneratorCli, BadOptionsExitWithTwo) {
       {{"-n", "100", "--df", "2.9", "-o", x}, "--df/--kf"},  // in (1, 3) but out of the algorithm's reach
       {{"-n", "100", "-o", file("a_file/x.txt")}, "-o"},   // its folder would be under a file
       {{"-n", "100", "--format", "pdb", "-o", x}, "--format"},
+      // The readers would take x.txt for a Mackowski file.
+      {{"-n", "100", "--format", "xyz", "-o", x}, "--format: --format xyz contradicts the extension of"},
       {{"-n", "100", "-o", file("x.pdb")}, ".pdb"},
       {{"-o", x}, "--particles"},  // CLI11: "--particles is required"
   };
