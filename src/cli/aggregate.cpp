@@ -101,10 +101,11 @@ int run_aggregate(const AggregateOptions& o) {
   std::cout << "aggregate: N = " << o.n << ", seed " << o.seed << ", target Df = " << fixed_text(o.df, 4)
             << ", kf = " << fixed_text(o.kf, 4) << "\n"
             << "measured: Df = " << fixed_text(aggregate.fitted_df, 4) << ", kf = " << fixed_text(aggregate.fitted_kf, 4)
-            << (fitted_clusters >= 2 ? " (fit of ln N vs ln(Rg/R) over the " + std::to_string(fitted_clusters) + " sub-clusters"
-                                     : std::string(" (no fit: fewer than 2 sub-clusters"))
-            << " of at least " << dem::default_fit_min_size(o.n)
-            << " spheres it was built from: the construction's check), Rg = " << number_text(aggregate.rg_m) << " m"
+            << (fitted_clusters >= 2 ? " (construction check: fit of ln N vs ln(Rg/R) over the " +
+                                           std::to_string(fitted_clusters) + " sub-clusters of at least " +
+                                           std::to_string(dem::default_fit_min_size(o.n)) + " spheres it was built from)"
+                                     : std::string(" (construction check: too few sub-clusters for a fit)"))
+            << ", Rg = " << number_text(aggregate.rg_m) << " m"
             << " = " << fixed_text(aggregate.rg_m / o.radius_m, 4) << " R\n"
             << "geometry: correlation dimension " << fixed_text(correlation_df, 4)
             << " (slope of ln C(r), C(r) the pairs closer than r, over 3R..Rg; independent of the construction; "

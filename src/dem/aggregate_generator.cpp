@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/pair_list.hpp"
 #include "sootfit/dem/random.hpp"
 
@@ -29,7 +30,7 @@ constexpr double kContact = 2.0;                       // centre distance of tou
 constexpr double kOverlapTolerance = 1e-9;             // no pair closer than kContact (1 - this)
 constexpr double kMinDistance = kContact * (1.0 - kOverlapTolerance);
 constexpr double kTouchTolerance = 1e-12;              // relative gap of a constructed contact
-constexpr int kMinPcClusterSize = 16;                  // PC clusters have 16..31 particles (N >= 32)
+constexpr int kMinPcClusterSize = 16;                  // PC clusters have 16 to 32 particles (N >= 32)
 constexpr int kPcAttemptsPerParticle = 2000;           // random placements per PC step
 constexpr int kPcRestarts = 100;                       // rebuilds of one PC cluster before giving up
 constexpr int kCcAttempts = 50000;                     // random orientations per CC join
@@ -289,8 +290,8 @@ std::vector<int> pc_cluster_sizes(int n) {
 }
 
 std::string describe(const AggregateTarget& t) {
-  return "N = " + std::to_string(t.n) + ", Df = " + std::to_string(t.fractal_dimension) +
-         ", kf = " + std::to_string(t.prefactor) + ", seed " + std::to_string(t.seed);
+  return "N = " + std::to_string(t.n) + ", Df = " + number_text(t.fractal_dimension) + ", kf = " + number_text(t.prefactor) +
+         ", seed " + std::to_string(t.seed);
 }
 
 }  // namespace
