@@ -127,15 +127,25 @@ Eigen::Vector3d parse_point(const LineReader& reader, const std::vector<std::str
           parse_number(reader, fields[first + 2])};
 }
 
-Points parse_mackowski(LineReader& reader) {
+// Rows `r x y z`: the sphere radius and the centre, in the file's unit. All
+// spheres must have the radius of the first (sootfit's are monodisperse);
+// returns the points and that radius.
+Points parse_mackowski(LineReader& reader, double& radius) {
   Points points;
   for (std::string line; reader.next(line);) {
     const auto fields = split_fields(line, false);
     if (fields.size() != 4)
       reader.fail("expected 4 numbers `1. x y z`, found " + std::to_string(fields.size()));
-    if (parse_number(reader, fields[0]) <= 0.0)
+    const double r = parse_number(reader, fields[0]);
+    if (r <= 0.0)
       reader.fail("expected a positive radius (1, in units of R) in the first column, found " +
                   backticked(fields[0]));
+    if (points.empty()) {
+      radius = r;
+    } else if (std::abs(r - radius) > 1e-6 * radius) {
+      reader.fail("expected the radius of the first sphere, " + number_text(radius, 17) +
+                  ", in the first column (the spheres all have one radius), found " + backticked(fields[0]));
+    }
     points.push_back(parse_point(reader, fields, 1));
   }
   return points;
@@ -282,14 +292,17 @@ AggregateGeometry read_aggregate(const std::string& path, AggregateFormat format
   if (const auto problem = limits::text_file_problem(path, limits::kAggregateFile)) throw InputError(path, "", *problem);
   LineReader reader(path, format == AggregateFormat::Xyz);
   Points points;
+  double radius = 0.0;
   switch (format) {
-    case AggregateFormat::Mackowski: points = parse_mackowski(reader); break;
+    case AggregateFormat::Mackowski: points = parse_mackowski(reader, radius); break;
     case AggregateFormat::Vtk: points = parse_vtk(reader); break;
     case AggregateFormat::Xyz: points = parse_xyz(reader); break;
   }
   if (points.empty()) reader.fail("no particles found");
   for (auto& p : points) p *= length_unit_m;
-  return {std::move(points)};
+  AggregateGeometry geometry{std::move(points), std::nullopt};
+  if (format == AggregateFormat::Mackowski) geometry.sphere_radius_m = radius * length_unit_m;
+  return geometry;
 }
 
 void write_aggregate(const std::string& path, const AggregateGeometry& geometry,

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/neck_graph.hpp"
 #include "sootfit/dem/random.hpp"
@@ -89,12 +90,19 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
                                      : format_from_extension(resolved.string());
   const double unit = format == AggregateFormat::Xyz ? a.number("length_unit_m", Range::positive())
                                                      : a.number_or("length_unit_m", radius, Range::positive());
-  std::vector<Vec3> x;
+  AggregateGeometry geometry;
   try {
-    x = read_aggregate(resolved.string(), format, unit).positions_m;
+    geometry = read_aggregate(resolved.string(), format, unit);
   } catch (const InputError& e) {
     throw a.error("file", std::string("cannot use the aggregate: ") + e.what());
   }
+  if (geometry.sphere_radius_m && std::abs(*geometry.sphere_radius_m - radius) > 1e-6 * radius) {
+    throw a.error("file", "the spheres of " + resolved.string() + " have the radius " +
+                              number_text(*geometry.sphere_radius_m) + " m (its first column x length_unit_m " +
+                              number_text(unit) + " m), but particles.radius_m is " + number_text(radius) +
+                              " m: expected the same radius (check length_unit_m)");
+  }
+  std::vector<Vec3> x = std::move(geometry.positions_m);
   if (a.boolean_or("center_xy", false)) {
     Vec3 mean = Vec3::Zero();
     for (const Vec3& p : x) mean += p;

@@ -277,6 +277,17 @@ TEST_F(AggregateIo, NonPositiveRadiusColumn) {
                      "expected a positive radius");
 }
 
+// The spheres are monodisperse: every row has the radius of the first, which
+// comes back in metres (here 1 file unit = kRadius).
+TEST_F(AggregateIo, MackowskiRadiusColumnIsOneRadius) {
+  expect_input_error("1. 0 0 0\n1.5 2 0 0\n", AggregateFormat::Mackowski, "line 2",
+                     "expected the radius of the first sphere, 1, in the first column (the spheres all have one "
+                     "radius), found `1.5`");
+  const auto geometry = read_aggregate(kDataDir + "mackowski_N50.txt", AggregateFormat::Mackowski, kRadius);
+  ASSERT_TRUE(geometry.sphere_radius_m.has_value());
+  EXPECT_EQ(*geometry.sphere_radius_m, kRadius);
+}
+
 TEST_F(AggregateIo, VtkPointCountMismatch) {
   const std::string header = "# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n";
   expect_input_error(header + "POINTS 3 float\n1 2 3 4 5 6\nVERTICES 3 6\n", AggregateFormat::Vtk,

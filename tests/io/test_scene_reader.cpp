@@ -308,6 +308,25 @@ TEST_F(SceneReader, MackowskiCoordinatesAreInUnitsOfRByDefault) {
   EXPECT_DOUBLE_EQ(scene.dem.positions_m[1].z(), kR);
 }
 
+// The first column of a Mackowski file is the sphere radius in the file's
+// unit. A file in nm (radius 14, kR = 14 nm) read with length_unit_m = 1e-9
+// is the same aggregate; read with the default unit R it would be 14 times
+// too large, and its radius, 14 R, says so.
+TEST_F(SceneReader, MackowskiRadiusColumnMustGiveTheScenesRadius) {
+  write_file("two_nm.txt", "14. 0 0 14\n14. 28 0 14\n");
+  json s = minimal_scene();
+  s["aggregate"] = {{"file", "two_nm.txt"}, {"length_unit_m", 1e-9}};
+  s["protocol"]["probe_particle"] = 1;
+  const sootfit::afm::Scene scene = read_scene(write_scene(s));
+  EXPECT_NEAR(scene.dem.positions_m[1].x(), 2.0 * kR, 1e-12 * kR);
+
+  s["aggregate"].erase("length_unit_m");
+  const std::string m = error_of(s);
+  expect_names(m, "aggregate.file", line_containing(text_, "\"two_nm.txt\""));
+  EXPECT_TRUE(contains(m, "have the radius 1.96e-07 m (its first column x length_unit_m 1.4e-08 m), but "
+                          "particles.radius_m is 1.4e-08 m")) << m;
+}
+
 TEST_F(SceneReader, AggregatePathIsRelativeToTheSceneFile) {
   fs::create_directories(dir_ / "scenes");
   fs::create_directories(dir_ / "aggregates");

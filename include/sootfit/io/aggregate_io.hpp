@@ -11,6 +11,7 @@
 //
 // Every malformed file throws one sootfit::InputError naming the file and the
 // line, and saying what was expected.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ AggregateFormat format_from_extension(const std::string& path);
 
 struct AggregateGeometry {
   std::vector<Eigen::Vector3d> positions_m;  // particle centres, metres
+  // Mackowski files only: the radius of their spheres (the first column, one
+  // value for all), metres. The scene reader checks it against its R.
+  std::optional<double> sphere_radius_m = std::nullopt;
 };
 
 // length_unit_m: how many metres one file unit is (R in metres for Mackowski
