@@ -173,6 +173,16 @@ void check_it_can_land(const DepositCliOptions& o, const afm::Scene& scene) {
                        (hamaker ? " or a smaller --start-gap" : ""));
 }
 
+// N particles are one aggregate when N - 1 necks join them (the necks form a
+// spanning forest); fewer necks leave pieces that deposit on their own.
+void warn_if_in_pieces(const DepositCliOptions& o, const afm::Scene& scene) {
+  const std::size_t n = scene.dem.positions_m.size();
+  const std::size_t necks = static_cast<std::size_t>(scene.neck_summary.kept);
+  if (n < 2 || necks + 1 >= n) return;
+  std::cerr << "warning: deposit: the necks of " << o.scene << " hold the " << n << " particles in " << n - necks
+            << " separate pieces (" << n - 1 << (n == 2 ? " neck" : " necks") << " would join them all): the pieces fall and land on their own\n";
+}
+
 // A rest window longer than the time limit means the run can only end at
 // the limit (fine for a short look, not for a deposition): say so up front.
 void warn_if_rest_window_exceeds_limit(const DepositCliOptions& o, double dt_s) {
@@ -235,6 +245,7 @@ int run_deposit(const DepositCliOptions& o) {
     throw InputError(o.scene, "substrate", "deposition needs a substrate to land on: the scene has no \"substrate\" block");
   }
   check_it_can_land(o, scene);
+  warn_if_in_pieces(o, scene);
 
   afm::DepositionOptions options;
   if (o.rotation) options.rotation_vector_rad = rotation_vector;

@@ -273,4 +273,15 @@ TEST_F(Deposition, RefusesBeforeRunningWhatWouldFail) {
   EXPECT_FALSE(fs::exists(dir_ / "free.vtk"));
 }
 
+// Three particles, two touching and one 2R away from them: the necks make
+// two pieces, and deposit says so (and still runs).
+TEST_F(Deposition, WarnsWhenTheNecksLeaveSeparatePieces) {
+  sootfit::test::write_text(dir_ / "apart.xyz", "x,y,z\n0,0,0\n2,0,0\n6,0,0\n");
+  const RunResult r = run_deposit({kScene, "-q", "--aggregate", (dir_ / "apart.xyz").string(), "--length-unit-m",
+                                   "1.4e-8", "--max-time-s", "1e-11", "-o", (dir_ / "apart.vtk").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("hold the 3 particles in 2 separate pieces (2 necks would join them all)"), std::string::npos)
+      << r.err;
+}
+
 }  // namespace
