@@ -16,9 +16,9 @@
 //  * an independent estimate of Df from the geometry alone, which knows
 //    nothing of how the aggregate was built: dem::correlation_dimension, the
 //    slope of ln C(r) vs ln r, C(r) the number of particle pairs closer than
-//    r, over 8 log-spaced r from 3R to Rg, mean over seeds, for N = 100, 300
-//    and 1000; itself checked against a hand count for a straight chain.
-// Every aggregate is built once and shared by the tests (about 0.3 s in all).
+//    r, over 8 log-spaced r from 3R to Rg, mean over 20 seeds, for N = 100,
+//    300 and 1000; itself checked against a hand count for a straight chain.
+// Every aggregate is built once and shared by the tests (about 1 s in all).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -50,9 +50,11 @@ constexpr double kR = 14e-9;
 constexpr double kDf = 1.8;
 constexpr double kKf = 1.3;
 
-// The aggregates the statistical tests look at: 5 seeds each.
+// The aggregates the statistical tests look at: 5 seeds each for the
+// construction's fit, 20 for the correlation dimension (it scatters).
 const std::vector<int> kSizes = {100, 300, 1000};
 constexpr int kSeeds = 5;
+constexpr int kCorrelationSeeds = 20;
 
 const GeneratedAggregate& aggregate(int n, std::uint64_t seed) {
   static std::map<std::pair<int, std::uint64_t>, GeneratedAggregate> cache;
@@ -148,16 +150,25 @@ TEST(AggregateGenerator, FittedDfAndKfWithinFivePercentOfTargets) {
 // The measure of Df that does not come from the building hierarchy (whose
 // sub-clusters hit N = kf (Rg/R)^Df by construction, so the fit above checks
 // the construction): the correlation dimension of the centres over 3R..Rg.
-// Expected within 5 % of Df = 1.8 in the mean over the seeds; measured 1.886,
-// 1.831 and 1.809 for N = 100, 300 and 1000 (a finite-size excess, shrinking
-// with N, as the scaling range 3R..Rg widens from a factor 3.7 to 13).
+// Expected within 5 % of Df = 1.8 (below 1.89) in the mean over 20 seeds;
+// measured 1.862, 1.849 and 1.823 for N = 100, 300 and 1000 (a finite-size
+// excess, shrinking with N, as the scaling range 3R..Rg widens from a factor
+// 3.7 to 13). Single aggregates scatter with a standard deviation of 0.058,
+// 0.037 and 0.024, so the means are known to 0.013, 0.008 and 0.005: the
+// bound is 2.2, 5 and 12 standard errors away (with 5 seeds the N = 100 mean
+// came within 0.004 of it).
 TEST(AggregateGenerator, CorrelationDimensionOfTheGeometryNearTarget) {
   for (const int n : kSizes) {
-    double df = 0;
-    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed)
-      df += dem::correlation_dimension(aggregate(n, seed).positions_m, kR) / kSeeds;
-    std::printf("[ measured ] N = %4d, mean over %d seeds: correlation dimension over 3R..Rg %.4f\n", n, kSeeds, df);
-    EXPECT_NEAR(df, kDf, 0.05 * kDf) << "N = " << n;
+    const int seeds = kCorrelationSeeds;
+    double sum = 0, sum2 = 0;
+    for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(seeds); ++seed) {
+      const double d = dem::correlation_dimension(aggregate(n, seed).positions_m, kR);
+      sum += d, sum2 += d * d;
+    }
+    const double mean = sum / seeds, sd = std::sqrt((sum2 - seeds * mean * mean) / (seeds - 1));
+    std::printf("[ measured ] N = %4d, %d seeds: correlation dimension over 3R..Rg %.4f, sd %.4f, standard error %.4f\n",
+                n, seeds, mean, sd, sd / std::sqrt(seeds));
+    EXPECT_NEAR(mean, kDf, 0.05 * kDf) << "N = " << n;
   }
 }
 
