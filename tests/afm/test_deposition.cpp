@@ -6,8 +6,10 @@
 // stop at a short time limit: determinism does not need a settled aggregate.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -282,6 +284,38 @@ TEST_F(Deposition, WarnsWhenTheNecksLeaveSeparatePieces) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("hold the 3 particles in 2 separate pieces (2 necks would join them all)"), std::string::npos)
       << r.err;
+}
+
+// Necks that break are reported: with E_crit = 1e-22 J a set A neck
+// (k = 1e5 N/m) breaks at a stretch of sqrt(2 E / k) = 0.045 pm, and the
+// landing at 1 m/s strains the necks far more. The summary counts fewer
+// intact necks than at the start, and `--necks-out` lists exactly the intact
+// ones, each a pair still touching (centres 2R apart within d_crit = 1 nm).
+TEST_F(Deposition, ReportsTheNecksThatBreak) {
+  const fs::path out = dir_ / "weak.vtk", necks = dir_ / "weak_necks.csv";
+  const RunResult r = run_deposit({kScene, "-q", "-n", "24", "--seed", "2", "--set", "necks.e_crit.value_J=1e-22",
+                                   "--max-time-s", "2e-9", "-o", out.string(), "--necks-out", necks.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "weak.summary.json"));
+  const int initial = summary.at("necks_initial").get<int>(), intact = summary.at("necks_intact").get<int>();
+  EXPECT_EQ(initial, 23);
+  EXPECT_LT(intact, initial);
+  EXPECT_GT(intact, 0);
+  const auto x = sootfit::io::read_aggregate(out.string(), sootfit::io::AggregateFormat::Vtk, kR).positions_m;
+  std::istringstream rows(slurp(necks));
+  std::string row;
+  std::getline(rows, row);
+  EXPECT_EQ(row, "particle_i,particle_j");
+  int listed = 0;
+  while (std::getline(rows, row)) {
+    std::size_t i = 0, j = 0;
+    ASSERT_EQ(std::sscanf(row.c_str(), "%zu,%zu", &i, &j), 2) << row;
+    ASSERT_LT(i, x.size());
+    ASSERT_LT(j, x.size());
+    EXPECT_NEAR((x[i] - x[j]).norm(), 2.0 * kR, 1e-9) << row;
+    ++listed;
+  }
+  EXPECT_EQ(listed, intact);
 }
 
 }  // namespace

@@ -97,6 +97,17 @@ TEST_F(ShippedAggregates, DepositionN50RegeneratesBytewise) {
   EXPECT_TRUE(made.at("came_to_rest").get<bool>());
 }
 
+// The largest displacement of a particle of the scene's aggregate over
+// `steps` steps started from the scene.
+double largest_move(const sootfit::afm::Scene& scene, std::uint64_t steps) {
+  sootfit::dem::Simulation sim(scene.dem);
+  sim.run(steps);
+  double moved = 0.0;
+  for (std::size_t i = 0; i < scene.dem.positions_m.size(); ++i)
+    moved = std::max(moved, (sim.state().x[i] - scene.dem.positions_m[i]).norm());
+  return moved;
+}
+
 // Each shipped deposited aggregate, read into bench_deposition_N150.json the
 // way data/aggregates/README.md says (the reader builds the necks again,
 // fresh springs), rests, without air drag (in which N = 1000 was deposited)
@@ -138,13 +149,31 @@ TEST_F(ShippedAggregates, DepositedAggregatesRestKeepTheirNecksAndStayPut) {
     EXPECT_NEAR(lowest, R, 1e-12);
     EXPECT_EQ(touching, summary.at("touching_substrate").get<int>());
 
-    sootfit::dem::Simulation sim(scene.dem);
-    sim.run(100000);
-    double moved = 0.0;
-    for (std::size_t i = 0; i < scene.dem.positions_m.size(); ++i)
-      moved = std::max(moved, (sim.state().x[i] - scene.dem.positions_m[i]).norm());
+    const double moved = largest_move(scene, 100000);
+    std::printf("[ measured ] %s: largest move in 5 ns %.3g m\n", stem.c_str(), moved);
     EXPECT_LT(moved, 1e-11);
   }
+}
+
+// The check above can fail: the N = 50 aggregate lifted by 0.5 nm (inside
+// the Hamaker range, off the contact) is pulled back. With the saturated
+// sphere-plane force A R / (6 h0^2) = 2.3e-10 N on each of its 2 lowest
+// spheres and a mass of 50 x 1.95e-20 kg, it accelerates at about 4.8e8 m/s^2
+// and closes the gap in about 1.4 ns: within the 5 ns it moves by at least
+// 0.5 nm, 50 times the bound. (What it cannot see is a slow rocking: a body
+// started at rest that accelerates by less than about 1e6 m/s^2 stays within
+// 0.01 nm over 5 ns. That is what deposit's rest criterion judges, over 10 ns
+// windows with the velocities kept; `came_to_rest` above is its verdict.)
+TEST_F(ShippedAggregates, StayPutCheckSeesAnAggregateOffTheSubstrate) {
+  const fs::path file = kRoot / "data/aggregates/fractal_N50_seed1_deposited.vtk";
+  const nlohmann::json summary =
+      nlohmann::json::parse(slurp(kRoot / "data/aggregates/fractal_N50_seed1_deposited.summary.json"));
+  const double lifted_z_m = summary.at("lowest_center_z_m").get<double>() + 0.5e-9;
+  const sootfit::afm::Scene scene = sootfit::io::read_scene(
+      (kRoot / "data/scenes/bench_deposition_N150.json").string(),
+      {{"aggregate", nlohmann::json{{"file", file.string()}, {"lowest_center_z_m", lifted_z_m}}},
+       {"initial_velocity_m_s", nlohmann::json::array({0.0, 0.0, 0.0})}});
+  EXPECT_GT(largest_move(scene, 100000), 5e-10);
 }
 
 }  // namespace
