@@ -33,7 +33,6 @@ struct AggregateOptions {
   std::optional<std::string> format;
 };
 
-
 // Above this N the O(N^2) correlation dimension is not computed (2e8 pairs,
 // a few seconds).
 constexpr int kMaxCorrelationParticles = 20000;

@@ -132,10 +132,11 @@ void check(const DepositCliOptions& o) {
   if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
     throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number_text(o.max_time_s));
   io::format_from_extension(o.out);  // a known extension before any folder is made
+  const std::string summary = summary_path_for(o.out).string();
   check_output_file("-o", o.out);
-  check_output_file("-o", summary_path_for(o.out).string());
+  check_output_file("-o", summary);
   if (o.necks_out) check_output_file("--necks-out", *o.necks_out);
-  std::vector<NamedFile> files = {{"-o", o.out}, {"-o (its summary)", summary_path_for(o.out).string()}};
+  std::vector<NamedFile> files = {{"-o", o.out}, {"-o (its summary)", summary}};
   if (o.necks_out) files.push_back({"--necks-out", *o.necks_out});
   if (o.aggregate) {
     files.insert(files.begin(), {"--aggregate", *o.aggregate});

@@ -138,7 +138,7 @@ Points parse_mackowski(LineReader& reader, double& radius) {
       reader.fail("expected 4 numbers `1. x y z`, found " + std::to_string(fields.size()));
     const double r = parse_number(reader, fields[0]);
     if (r <= 0.0)
-      reader.fail("expected a positive radius (1, in units of R) in the first column, found " +
+      reader.fail("expected a positive radius (the sphere radius, in the file's unit) in the first column, found " +
                   backticked(fields[0]));
     if (points.empty()) {
       radius = r;

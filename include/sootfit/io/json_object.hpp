@@ -33,11 +33,14 @@ struct Range {
 // The text of the file, for finding the line of a key, and the keys whose
 // values came from elsewhere (the command line: --set, or a deposit option
 // such as --aggregate), which have no line.
+// Where keys set by overrides came from, by default (for messages).
+inline const std::string kGivenOnTheCommandLine = "given on the command line";
+
 struct JsonSource {
   std::string file;
   std::string text;
-  std::vector<std::string> set_elsewhere;  // dotted keys; a key below one of them counts too
-  std::string set_by = "given on the command line";  // where those came from, for messages
+  std::vector<std::string> set_elsewhere = {};  // dotted keys; a key below one of them counts too
+  std::string set_by = kGivenOnTheCommandLine;  // where those came from, for messages
   int line_of(const std::string& dotted_key) const;
   bool was_set_elsewhere(const std::string& dotted_key) const;
 };

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sootfit/afm/scene.hpp"
+#include "sootfit/io/json_object.hpp"
 
 namespace sootfit::io {
 
@@ -27,7 +28,7 @@ afm::Scene read_scene(const std::string& path, const std::vector<SceneOverride>&
 // came from (`set_by`) instead of giving a line of the file.
 afm::Scene read_scene_json(const nlohmann::json& document, const std::string& path, const std::string& text,
                            const std::vector<std::string>& set_elsewhere = {},
-                           const std::string& set_by = "given on the command line");
+                           const std::string& set_by = kGivenOnTheCommandLine);
 
 // Sets a dotted key in a JSON document, creating objects along the way.
 void set_dotted(nlohmann::json& document, const std::string& dotted_key, const nlohmann::json& value,
