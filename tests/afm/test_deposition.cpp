@@ -318,4 +318,20 @@ TEST_F(Deposition, ReportsTheNecksThatBreak) {
   EXPECT_EQ(listed, intact);
 }
 
+// A run stopped by the time limit says why it is not at rest. After 1e-11 s
+// at 1 m/s the aggregate has fallen 0.01 nm of its 1.4 nm start gap: nothing
+// touches yet. After 1e-9 s it has landed and still moves (the kinetic energy
+// of 1 m/s alone is 1e-20 J a particle, far above the 1e-22 J threshold).
+TEST_F(Deposition, SaysWhyItIsNotAtRest) {
+  const std::string out = (dir_ / "short.vtk").string();
+  RunResult r = run_deposit({kScene, "-q", "-n", "20", "--max-time-s", "1e-11", "-o", out});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("did not come to rest within 1e-11 s: no particle touches the substrate at the end"),
+            std::string::npos)
+      << r.err;
+  r = run_deposit({kScene, "-q", "-n", "20", "--max-time-s", "1e-9", "-o", out});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("J at the end, above the threshold 1e-22 J"), std::string::npos) << r.err;
+}
+
 }  // namespace
