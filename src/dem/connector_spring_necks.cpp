@@ -15,11 +15,13 @@ Vec3 perpendicular(const Vec3& n) {
 }  // namespace
 
 ConnectorSpringNecks::ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std::vector<Neck> necks,
-                                           const ParticleState& s, double radius_m)
-    : NeckModel(std::move(necks)), k_(k_N_m), gamma_(gamma_kg_s), radius_(radius_m) {
+                                           const ParticleState& s, double radius_m, NeckRestLength rest)
+    : NeckModel(std::move(necks), s, radius_m, rest), k_(k_N_m), gamma_(gamma_kg_s) {
   anchors_.reserve(necks_.size());
-  for (const Neck& neck : necks_) {
+  for (std::size_t k = 0; k < necks_.size(); ++k) {
+    const Neck& neck = necks_[k];
     const Vec3 n = (s.x[neck.i] - s.x[neck.j]).normalized();  // from j to i
+    const double centre_m = 0.5 * rest_m_[k];  // R with Touching: the contact point
     const Vec3 e1 = perpendicular(n);
     const Vec3 e2 = n.cross(e1);
     const std::array<Vec3, kSprings> sides{Vec3::Zero(), e1, -e1, e2, -e2};
@@ -27,8 +29,8 @@ ConnectorSpringNecks::ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std:
     const Eigen::Matrix3d to_body_j = s.q[neck.j].conjugate().toRotationMatrix();
     Anchors a;
     for (int p = 0; p < kSprings; ++p) {
-      const Vec3 offset_i = p == 0 ? Vec3(-radius_m * n) : Vec3(radius_m * sides[p]);
-      const Vec3 offset_j = p == 0 ? Vec3(radius_m * n) : Vec3(radius_m * sides[p]);
+      const Vec3 offset_i = p == 0 ? Vec3(-centre_m * n) : Vec3(radius_m * sides[p]);
+      const Vec3 offset_j = p == 0 ? Vec3(centre_m * n) : Vec3(radius_m * sides[p]);
       a.on_i[p] = to_body_i * offset_i;
       a.on_j[p] = to_body_j * offset_j;
     }
@@ -36,9 +38,9 @@ ConnectorSpringNecks::ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std:
   }
 }
 
-double ConnectorSpringNecks::spring_energy(int spring, const Vec3& d) const {
+double ConnectorSpringNecks::spring_energy(std::size_t k, int spring, const Vec3& d) const {
   if (spring == 0) return 0.5 * k_ * d.squaredNorm();
-  const double stretch = d.norm() - 2.0 * radius_;
+  const double stretch = d.norm() - rest_m_[k];
   return 0.5 * k_ * stretch * stretch;
 }
 
@@ -58,12 +60,12 @@ void ConnectorSpringNecks::add_forces(ParticleState& s, double /*hist_dt*/) {
       // conserves angular momentum (a centre dashpot on the full relative
       // velocity would not: its end points are apart by d).
       const double len = d.norm();
-      Vec3 f = p == 0 ? Vec3(-k_ * d) : Vec3(-k_ * (len - 2.0 * radius_) * (d / len));
+      Vec3 f = p == 0 ? Vec3(-k_ * d) : Vec3(-k_ * (len - rest_m_[k]) * (d / len));
       if (gamma_ > 0.0 && len > 0.0) {
         const Vec3 u = d / len;
         f -= gamma_ * v_rel.dot(u) * u;
       }
-      energy += spring_energy(p, d);
+      energy += spring_energy(k, p, d);
       s.f[i] += f;
       s.f[j] -= f;
       s.tau[i] += r_i.cross(f);
@@ -73,16 +75,20 @@ void ConnectorSpringNecks::add_forces(ParticleState& s, double /*hist_dt*/) {
   }
 }
 
+double ConnectorSpringNecks::neck_energy_J(std::size_t k, const ParticleState& s) const {
+  const int i = necks_[k].i;
+  const int j = necks_[k].j;
+  double e = 0.0;
+  for (int p = 0; p < kSprings; ++p) {
+    const Vec3 d = (s.x[i] + s.q[i] * anchors_[k].on_i[p]) - (s.x[j] + s.q[j] * anchors_[k].on_j[p]);
+    e += spring_energy(k, p, d);
+  }
+  return e;
+}
+
 double ConnectorSpringNecks::potential_energy(const ParticleState& s) const {
   double e = 0.0;
-  for (std::size_t k = 0; k < necks_.size(); ++k) {
-    const int i = necks_[k].i;
-    const int j = necks_[k].j;
-    for (int p = 0; p < kSprings; ++p) {
-      const Vec3 d = (s.x[i] + s.q[i] * anchors_[k].on_i[p]) - (s.x[j] + s.q[j] * anchors_[k].on_j[p]);
-      e += spring_energy(p, d);
-    }
-  }
+  for (std::size_t k = 0; k < necks_.size(); ++k) e += neck_energy_J(k, s);
   return e;
 }
 

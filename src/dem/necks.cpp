@@ -7,20 +7,36 @@
 
 namespace sootfit::dem {
 
-NeckModel::NeckModel(std::vector<Neck> necks) : necks_(std::move(necks)), energy_(necks_.size(), 0.0) {
+NeckModel::NeckModel(std::vector<Neck> necks, const ParticleState& s, double radius_m, NeckRestLength rest)
+    : necks_(std::move(necks)), energy_(necks_.size(), 0.0) {
+  rest_m_.reserve(necks_.size());
   for (Neck& n : necks_) {
     if (n.i > n.j) std::swap(n.i, n.j);
     breakable_ = breakable_ || std::isfinite(n.e_crit_J);
+    rest_m_.push_back(rest == NeckRestLength::Touching ? 2.0 * radius_m : (s.x[n.i] - s.x[n.j]).norm());
   }
 }
 
 std::unique_ptr<NeckModel> NeckModel::create(const NeckParams& params, std::vector<Neck> necks,
                                              const ParticleState& state, double radius_m) {
   if (params.model == NeckModelKind::BondedContact) {
-    return std::make_unique<BondedContactNecks>(params.bonded, std::move(necks), radius_m);
+    return std::make_unique<BondedContactNecks>(params.bonded, std::move(necks), state, radius_m,
+                                                params.rest_length);
   }
   return std::make_unique<ConnectorSpringNecks>(params.bonded.k_n, params.bonded.gamma_n, std::move(necks),
-                                                state, radius_m);
+                                                state, radius_m, params.rest_length);
+}
+
+std::vector<double> NeckModel::neck_energies_J(const ParticleState& state) const {
+  std::vector<double> e(necks_.size());
+  for (std::size_t k = 0; k < necks_.size(); ++k) e[k] = neck_energy_J(k, state);
+  return e;
+}
+
+std::vector<double> initial_neck_energies_J(const NeckParams& params, const std::vector<Neck>& necks,
+                                            const std::vector<Vec3>& x, double radius_m) {
+  const ParticleState at_rest(x);
+  return NeckModel::create(params, necks, at_rest, radius_m)->neck_energies_J(at_rest);
 }
 
 std::vector<NeckBreak> NeckModel::break_overstressed(double time_s) {
@@ -36,8 +52,10 @@ std::vector<NeckBreak> NeckModel::break_overstressed(double time_s) {
   // From the back, so that the remaining indices stay valid; order is kept.
   for (auto k = broken.rbegin(); k != broken.rend(); ++k) {
     erase_model_data(*k);
-    necks_.erase(necks_.begin() + static_cast<std::ptrdiff_t>(*k));
-    energy_.erase(energy_.begin() + static_cast<std::ptrdiff_t>(*k));
+    const auto at = static_cast<std::ptrdiff_t>(*k);
+    necks_.erase(necks_.begin() + at);
+    rest_m_.erase(rest_m_.begin() + at);
+    energy_.erase(energy_.begin() + at);
   }
   return breaks;
 }

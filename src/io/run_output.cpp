@@ -51,6 +51,9 @@ nlohmann::json run_summary(const afm::Scene& scene, const afm::Experiment& exper
   j["necks"] = {{"candidates", scene.neck_summary.candidates},
                 {"dropped_loop_closing", scene.neck_summary.dropped_loop_closing},
                 {"kept", scene.neck_summary.kept},
+                {"rest_length", scene.dem.necks ? nlohmann::json(scene.neck_summary.rest_length) : nlohmann::json()},
+                {"max_initial_energy_J", scene.neck_summary.max_initial_energy_J},
+                {"overstressed_at_start", scene.neck_summary.overstressed_at_start},
                 {"broken", result.breaks.size()},
                 {"intact", sim.necks() ? sim.necks()->necks().size() : 0}};
   j["wall_seconds"] = result.wall_seconds;

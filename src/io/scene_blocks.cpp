@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/neck_graph.hpp"
 
 namespace sootfit::io {
@@ -21,6 +22,49 @@ dem::ContactModeParams read_mode(const JsonObject& m, bool friction) {
   }
   m.finish();
   return p;
+}
+
+dem::NeckRestLength read_rest_length(const JsonObject& block, afm::NeckSummary& summary) {
+  summary.rest_length = block.string_or("rest_length", "as_created", {"as_created", "touching"});
+  return summary.rest_length == "touching" ? dem::NeckRestLength::Touching : dem::NeckRestLength::AsCreated;
+}
+
+dem::ECritSpec read_e_crit(const JsonObject& block, std::uint64_t scene_seed) {
+  dem::ECritSpec e_crit;
+  e_crit.value_J = INFINITY;  // no e_crit block: necks never break
+  if (const auto e = block.optional_object("e_crit")) {
+    const std::string dist = e->string_or("distribution", "constant", {"constant", "normal"});
+    if (dist == "constant") {
+      e_crit.value_J = e->number("value_J", Range::non_negative());
+    } else {
+      e_crit.kind = dem::ECritSpec::Kind::Normal;
+      e_crit.value_J = e->number("mean_J", Range::positive());
+      e_crit.stddev_J = e->number("stddev_J", Range::non_negative());
+      e_crit.seed = static_cast<std::uint64_t>(e->integer_or("seed", static_cast<std::int64_t>(scene_seed), 0, INT64_MAX));
+    }
+    e->finish();
+  }
+  return e_crit;
+}
+
+// The stored energy of each neck before anything moves: its largest goes to
+// the summary, and a neck whose E_crit it already reaches breaks in the first
+// step with no load, which the warning says.
+void check_initial_energies(const dem::NeckSetup& setup, const std::vector<Vec3>& x, double radius_m,
+                            afm::NeckSummary& summary, std::vector<std::string>& warnings) {
+  const std::vector<double> e0_J = dem::initial_neck_energies_J(setup.params, setup.necks, x, radius_m);
+  summary.max_initial_energy_J = e0_J.empty() ? 0.0 : *std::max_element(e0_J.begin(), e0_J.end());
+  int overstressed = 0;
+  for (std::size_t k = 0; k < e0_J.size(); ++k) overstressed += e0_J[k] >= setup.necks[k].e_crit_J ? 1 : 0;
+  summary.overstressed_at_start = overstressed;
+  if (overstressed == 0) return;
+  const bool touching = setup.params.rest_length == dem::NeckRestLength::Touching;
+  warnings.push_back(std::to_string(overstressed) + " of " + std::to_string(e0_J.size()) +
+                     " necks would break with no load, in the first step: their E_crit is at most their initial "
+                     "stored energy (largest " + number_text(summary.max_initial_energy_J, 3) + " J" +
+                     (touching ? ", from necks.rest_length \"touching\"); use necks.rest_length \"as_created\" "
+                                 "(necks start stress-free) or raise necks.e_crit"
+                               : "); raise necks.e_crit above it"));
 }
 
 }  // namespace
@@ -57,11 +101,12 @@ Vec3 read_vector(const JsonObject& parent, const std::string& key) {
 }
 
 dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, double radius_m,
-                          std::uint64_t scene_seed, afm::NeckSummary& summary) {
+                          std::uint64_t scene_seed, afm::NeckSummary& summary, std::vector<std::string>& warnings) {
   dem::NeckSetup setup;
   const std::string model = block.string_or("model", "bonded_contact", {"bonded_contact", "connector_springs"});
   setup.params.model = model == "bonded_contact" ? dem::NeckModelKind::BondedContact
                                                  : dem::NeckModelKind::ConnectorSprings;
+  setup.params.rest_length = read_rest_length(block, summary);
   if (setup.params.model == dem::NeckModelKind::BondedContact) {
     setup.params.bonded = read_contact(block.object("springs"), false);
   } else {
@@ -107,22 +152,9 @@ dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, d
   }
   summary.kept = static_cast<int>(pairs.size());
 
-  dem::ECritSpec e_crit;
-  e_crit.value_J = INFINITY;  // no e_crit block: necks never break
-  if (const auto e = block.optional_object("e_crit")) {
-    const std::string dist = e->string_or("distribution", "constant", {"constant", "normal"});
-    if (dist == "constant") {
-      e_crit.value_J = e->number("value_J", Range::non_negative());
-    } else {
-      e_crit.kind = dem::ECritSpec::Kind::Normal;
-      e_crit.value_J = e->number("mean_J", Range::positive());
-      e_crit.stddev_J = e->number("stddev_J", Range::non_negative());
-      e_crit.seed = static_cast<std::uint64_t>(e->integer_or("seed", static_cast<std::int64_t>(scene_seed), 0, INT64_MAX));
-    }
-    e->finish();
-  }
-  setup.necks = dem::make_necks(pairs, e_crit);
+  setup.necks = dem::make_necks(pairs, read_e_crit(block, scene_seed));
   block.finish();
+  check_initial_energies(setup, x, radius_m, summary, warnings);
   return setup;
 }
 

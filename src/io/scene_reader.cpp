@@ -261,7 +261,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     if (hamaker->has("particle")) scene.dem.hamaker = read_hamaker(*hamaker, "particle");
   }
   if (const auto necks = root.optional_object("necks")) {
-    scene.dem.necks = read_necks(*necks, scene.dem.positions_m, R, scene.seed, scene.neck_summary);
+    scene.dem.necks = read_necks(*necks, scene.dem.positions_m, R, scene.seed, scene.neck_summary, scene.warnings);
   }
   if (const auto s = root.optional_object("substrate")) {
     dem::SubstrateParams sub;

@@ -18,6 +18,9 @@ struct NeckSummary {
   int dropped_loop_closing = 0;  // left out to keep a spanning forest
   int in_forest = 0;             // necks of the spanning forest
   int kept = 0;                  // after the fraction or list selection
+  std::string rest_length;       // necks.rest_length: "as_created" or "touching"
+  double max_initial_energy_J = 0.0;  // largest stored energy of a kept neck at the start
+  int overstressed_at_start = 0;      // kept necks whose E_crit is at most their initial energy
 };
 
 enum class CantileverMode { None, Filter, Coupled };

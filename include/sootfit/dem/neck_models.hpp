@@ -8,13 +8,16 @@ namespace sootfit::dem {
 
 // The published model: each neck is a contact (contact_law.hpp) without
 // Coulomb limits whose normal spring acts in tension and compression about
-// |d| = 2R. Stored energy E = 1/2 (k_n xi_n^2 H(xi_n) + k_t |xi_t|^2 +
-// k_r |xi_r|^2 + k_o xi_o^2), xi_n = |d| - 2R.
+// its rest length (2R, or the distance at creation; see NeckRestLength).
+// Stored energy E = 1/2 (k_n xi_n^2 H(xi_n) + k_t |xi_t|^2 + k_r |xi_r|^2 +
+// k_o xi_o^2), xi_n = |d| - rest. The levers stay those of the geometry.
 class BondedContactNecks final : public NeckModel {
  public:
-  BondedContactNecks(const ContactParams& params, std::vector<Neck> necks, double radius_m);
+  BondedContactNecks(const ContactParams& params, std::vector<Neck> necks, const ParticleState& state,
+                     double radius_m, NeckRestLength rest);
   void add_forces(ParticleState& state, double hist_dt) override;
   double potential_energy(const ParticleState& state) const override;
+  double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return false; }
   std::string name() const override { return "bonded_contact"; }
 
@@ -22,6 +25,9 @@ class BondedContactNecks final : public NeckModel {
   template <class M, bool kTrackEnergy>
   void add_forces_impl(ParticleState& state, double hist_dt);
   void erase_model_data(std::size_t k) override;
+  // Energy of neck k at separation dist_m; the normal spring counts in
+  // compression only when with_compression (E_neck leaves it out).
+  double energy_J(std::size_t k, double dist_m, bool with_compression) const;
 
   ContactParams params_;
   double radius_;
@@ -31,17 +37,21 @@ class BondedContactNecks final : public NeckModel {
 // The seed's model: five material points per particle (the contact point and
 // +-R e1, +-R e2), joined pairwise by linear springs of stiffness k and
 // dashpots gamma along each spring (the centre dashpot too, so that forces
-// stay central and angular momentum is conserved). Side springs rest at 2R; the centre
-// spring is a vector spring of rest length 0. Points are stored in each
-// particle's body frame, so they stay exactly rigid with it.
+// stay central and angular momentum is conserved). Side springs rest at the
+// neck's rest length (2R, or the distance at creation; see NeckRestLength);
+// the centre spring is a vector spring of rest length 0 whose points start
+// half the rest length from each centre along n, so that it starts at zero
+// length with AsCreated. Points are stored in each particle's body frame, so
+// they stay exactly rigid with it.
 class ConnectorSpringNecks final : public NeckModel {
  public:
   static constexpr int kSprings = 5;
 
   ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std::vector<Neck> necks,
-                       const ParticleState& state, double radius_m);
+                       const ParticleState& state, double radius_m, NeckRestLength rest);
   void add_forces(ParticleState& state, double hist_dt) override;
   double potential_energy(const ParticleState& state) const override;
+  double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return true; }
   std::string name() const override { return "connector_springs"; }
 
@@ -51,12 +61,11 @@ class ConnectorSpringNecks final : public NeckModel {
     std::array<Vec3, kSprings> on_j;  // body frame of particle j
   };
   void erase_model_data(std::size_t k) override;
-  // Elastic energy of one spring given its end-to-end vector.
-  double spring_energy(int spring, const Vec3& d) const;
+  // Elastic energy of one spring of neck k given its end-to-end vector.
+  double spring_energy(std::size_t k, int spring, const Vec3& d) const;
 
   double k_;
   double gamma_;
-  double radius_;
   std::vector<Anchors> anchors_;
 };
 

@@ -31,12 +31,21 @@ struct NeckBreak {
 
 enum class NeckModelKind { BondedContact, ConnectorSprings };
 
+// Where a neck's springs rest. AsCreated: at the distance the pair has when
+// the neck is made, so that every neck starts stress-free. Touching: at
+// |d| = 2R (the published model), so that a pair formed within d_crit of
+// touching starts loaded. The tangential springs start at zero either way.
+enum class NeckRestLength { AsCreated, Touching };
+
 struct NeckParams {
   NeckModelKind model = NeckModelKind::BondedContact;
   // Bonded contact: k_n, gamma_n and the three modes (mu, phi unused).
   // Connector springs: every spring has stiffness bonded.k_n and damping
   // bonded.gamma_n; the other fields are unused.
   ContactParams bonded;
+  // Touching here keeps code that builds necks directly on the published
+  // model; scenes default to AsCreated (necks.rest_length, scene_blocks.cpp).
+  NeckRestLength rest_length = NeckRestLength::Touching;
 };
 
 class NeckModel {
@@ -57,7 +66,15 @@ class NeckModel {
   // least its E_crit; returns the breaks.
   std::vector<NeckBreak> break_overstressed(double time_s);
 
+  // Stored energy of neck k at `state` with its present history (the energy
+  // compared with E_crit), and the same for every intact neck.
+  virtual double neck_energy_J(std::size_t k, const ParticleState& state) const = 0;
+  std::vector<double> neck_energies_J(const ParticleState& state) const;
+
   const std::vector<Neck>& necks() const { return necks_; }
+  // Rest length of neck k: its normal spring (bonded contact) or its side
+  // springs (connector springs).
+  double rest_length_m(std::size_t k) const { return rest_m_[k]; }
   // Stored energy of neck k as of the last add_forces (tracked only when some
   // neck can break, i.e. has a finite E_crit).
   double stored_energy(std::size_t k) const { return energy_[k]; }
@@ -66,12 +83,19 @@ class NeckModel {
   std::vector<PairIndex> bonded_pairs() const;
 
  protected:
-  explicit NeckModel(std::vector<Neck> necks);
+  NeckModel(std::vector<Neck> necks, const ParticleState& state, double radius_m, NeckRestLength rest);
   virtual void erase_model_data(std::size_t k) = 0;
 
   std::vector<Neck> necks_;
+  std::vector<double> rest_m_;  // per neck, see rest_length_m
   std::vector<double> energy_;
   bool breakable_ = false;
 };
+
+// Stored energy of each neck at creation, for particles at rest at x (what
+// E_crit is compared with before anything moves; with AsCreated, zero for
+// bonded contacts and rounding-small for connector springs).
+std::vector<double> initial_neck_energies_J(const NeckParams& params, const std::vector<Neck>& necks,
+                                            const std::vector<Vec3>& x, double radius_m);
 
 }  // namespace sootfit::dem
