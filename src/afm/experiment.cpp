@@ -8,7 +8,11 @@ Experiment::Experiment(const Scene& scene) : scene_(scene), sim_(std::make_uniqu
   if (scene.tip && scene.protocol) {
     std::optional<CoupledCantilever> coupled;
     const CantileverSpec& c = scene.cantilever;
-    if (c.mode == CantileverMode::Coupled) {
+    if (c.mode == CantileverMode::Coupled && scene.quasi_static) {
+      // Between equilibria only: the tip relaxes with the mass of one particle
+      // and no damping of its own (the relaxation dissipates).
+      coupled = CoupledCantilever{c.k_c_N_m, scene.dem.particles.mass_kg(), 0.0};
+    } else if (c.mode == CantileverMode::Coupled) {
       const double w0 = c.params.omega0_rad_s;
       const double mass = c.k_c_N_m / (w0 * w0);
       coupled = CoupledCantilever{c.k_c_N_m, mass, 2.0 * c.params.damping_ratio * std::sqrt(c.k_c_N_m * mass)};
@@ -39,6 +43,10 @@ CurveSample Experiment::sample() const {
 }
 
 ExperimentResult Experiment::run(const RunOptions& options) {
+  return scene_.quasi_static && tip_ ? run_quasi_static(options) : run_dynamic(options);
+}
+
+ExperimentResult Experiment::run_dynamic(const RunOptions& options) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   auto last_report = start;

@@ -127,6 +127,52 @@ double TipBody::potential_energy(const dem::ParticleState& s) const {
   return e;
 }
 
+std::size_t TipBody::touching(const dem::ParticleState& s) const {
+  std::size_t n = 0;
+  const double reach2 = reach_ * reach_;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if ((s.x[i] - apex_).squaredNorm() > reach2) continue;
+    if (closest_surface_point(params_.geometry, apex_, s.x[i]).distance < radius_) ++n;
+  }
+  return n;
+}
+
+std::optional<dem::FreeCoordinate> TipBody::free_coordinate() {
+  if (!cantilever_) return std::nullopt;
+  const CoupledCantilever& c = *cantilever_;
+  return dem::FreeCoordinate{&deflection_rate_, force_z_ - c.k_c_N_m * deflection_ - c.gamma_kg_s * deflection_rate_};
+}
+
+bool TipBody::acts_on_any(const dem::ParticleState& s, const Vec3& apex) const {
+  const double reach2 = reach_ * reach_;
+  const double cutoff = params_.hamaker ? params_.hamaker->cutoff_gap_m : 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if ((s.x[i] - apex).squaredNorm() > reach2) continue;
+    if (closest_surface_point(params_.geometry, apex, s.x[i]).distance - radius_ < cutoff) return true;
+  }
+  return false;
+}
+
+bool TipBody::settle_if_free(const dem::ParticleState& s) {
+  if (!cantilever_ || force_z_ != 0.0 || deflection_ == 0.0) return false;
+  constexpr int kChecks = 16;  // points along the way, the rest position included
+  for (int k = 1; k <= kChecks; ++k) {
+    const Vec3 apex(apex_.x(), apex_.y(), base_z_ + deflection_ * (1.0 - static_cast<double>(k) / kChecks));
+    if (acts_on_any(s, apex)) return false;
+  }
+  deflection_ = 0.0;
+  deflection_rate_ = 0.0;
+  apex_.z() = base_z_;
+  return true;
+}
+
+void TipBody::hold_base_at(double z_m) {
+  protocol_ = Protocol::held_at(z_m);
+  if (cantilever_) deflection_ = apex_.z() - z_m;
+  base_z_ = z_m;
+  apex_.z() = base_z_ + deflection_;
+}
+
 void TipBody::kick(double half_dt) {
   if (!cantilever_) return;
   const CoupledCantilever& c = *cantilever_;

@@ -8,6 +8,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "sootfit/afm/experiment.hpp"
+
 namespace sootfit::cli {
 
 using Command = std::function<int()>;
@@ -36,5 +38,7 @@ std::filesystem::path summary_path_for(const std::string& out);
 
 // Progress line on stderr: steps, simulated time, elapsed and ETA.
 void print_progress(const std::string& what, std::uint64_t step, std::uint64_t total, double time_s, double wall_s);
+// One progress line of a quasi-static run: base travel, equilibria, snaps, relaxation steps, ETA.
+void print_quasi_static_progress(const std::string& what, const afm::QuasiStaticProgress& p);
 
 }  // namespace sootfit::cli

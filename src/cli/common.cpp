@@ -45,4 +45,14 @@ void print_progress(const std::string& what, std::uint64_t step, std::uint64_t t
                wall_s, eta);
 }
 
+void print_quasi_static_progress(const std::string& what, const afm::QuasiStaticProgress& p) {
+  const double fraction = p.planned_m > 0 ? std::min(p.travelled_m / p.planned_m, 1.0) : 1.0;
+  const double eta = fraction > 0 ? p.wall_s * (1.0 - fraction) / fraction : 0.0;
+  std::fprintf(stderr,
+               "%s: base travel %.4g of at most %.4g um (%.1f %%), %zu equilibria, %zu snaps, %llu relaxation steps, "
+               "%.1f s elapsed, ETA at most %.1f s\n",
+               what.c_str(), p.travelled_m * 1e6, p.planned_m * 1e6, 100.0 * fraction, p.equilibria, p.snaps,
+               static_cast<unsigned long long>(p.relax_steps), p.wall_s, eta);
+}
+
 }  // namespace sootfit::cli

@@ -36,6 +36,7 @@ int run_simulate(const SimulateOptions& o) {
     run.progress = [](std::uint64_t step, std::uint64_t total, double t, double wall) {
       print_progress("simulate", step, total, t, wall);
     };
+    run.quasi_static_progress = [](const afm::QuasiStaticProgress& p) { print_quasi_static_progress("simulate", p); };
   }
   install_stop_handlers();
   run.stop = &stop_requested();
@@ -53,17 +54,32 @@ int run_simulate(const SimulateOptions& o) {
   const afm::ExperimentResult result = experiment.run(run);
   if (trajectory) trajectory->close();
 
-  if (scene.tip) {
-    io::write_curve_csv((d / "curve.csv").string(), result.curve,
-                        scene.cantilever.mode == afm::CantileverMode::Coupled);
+  if (result.quasi_static) {
+    io::write_quasi_static_curve_csv((d / "curve.csv").string(), result.curve);
+    io::write_snap_events_csv((d / "events.csv").string(), result.events);
+    io::write_events_csv((d / "ruptures.csv").string(), result.breaks);
+  } else {
+    if (scene.tip) {
+      io::write_curve_csv((d / "curve.csv").string(), result.curve,
+                          scene.cantilever.mode == afm::CantileverMode::Coupled);
+    }
+    io::write_events_csv((d / "events.csv").string(), result.breaks);
   }
-  io::write_events_csv((d / "events.csv").string(), result.breaks);
   const nlohmann::json summary = io::run_summary(scene, experiment, result);
   write_file_atomic((d / "summary.json").string(), summary.dump(2) + "\n");
 
   std::cout << "simulated " << result.steps_done << " steps of " << scene.dem.positions_m.size() << " particles ("
             << summary["particle_steps_per_second"].get<double>() / 1e6 << " million particle-steps/s), "
             << result.breaks.size() << " neck ruptures\n";
+  if (result.quasi_static) {
+    std::cout << "quasi-static: " << result.curve.size() << " equilibria, " << result.events.size() << " snaps, "
+              << summary["quasi_static"]["relax_steps_per_equilibrium"].get<double>() << " relaxation steps per equilibrium\n";
+    for (const std::string& w : result.warnings) std::cerr << "warning: " << w << "\n";
+    if (result.unrelaxed_steps > 0) {
+      std::cerr << "warning: " << result.unrelaxed_steps
+                << " equilibria were not reached within max_relax_steps (curve.csv column relaxed = 0)\n";
+    }
+  }
   if (summary.contains("max_pull_force_N")) {
     std::cout << "max compression " << summary["max_compression_force_N"].get<double>() * 1e9 << " nN, max pull "
               << summary["max_pull_force_N"].get<double>() * 1e9 << " nN\n";
@@ -88,7 +104,9 @@ Command add_simulate(CLI::App& app) {
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   sub->footer(
       "Writes DIR/curve.csv (time_s,tip_z_m,force_tip_N,force_apparent_N[,base_z_m]) when the scene has a tip,\n"
-      "DIR/events.csv (neck ruptures) and DIR/summary.json. Exit codes: 0 done, 2 bad input,\n"
+      "DIR/events.csv (neck ruptures) and DIR/summary.json. The quasi-static protocol writes instead\n"
+      "DIR/curve.csv (base_z_m,tip_z_m,force_tip_N,force_apparent_N,relax_steps,relaxed,event), one row per\n"
+      "equilibrium, DIR/events.csv (one row per snap) and DIR/ruptures.csv (neck ruptures). Exit codes: 0 done, 2 bad input,\n"
       "3 unstable simulation, 130 interrupted (outputs hold what was reached).");
   return [sub, o]() { return sub->parsed() ? run_simulate(*o) : -1; };
 }

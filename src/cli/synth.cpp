@@ -41,9 +41,12 @@ int run_synth(const SynthOptions& o) {
   write_file_atomic(o.out, [&](std::ostream& out) {
     out << "# sootfit synth " << o.scene << settings << " --noise " << o.noise_N << " --seed " << o.seed << "\n";
     out << "# displacement_m is the base (or prescribed tip) height relative to its start\n";
-    out << "time_s,displacement_m,force_N\n" << std::setprecision(17);
+    // A quasi-static curve has no time axis: one row per equilibrium.
+    const bool timed = !result.quasi_static;
+    out << (timed ? "time_s," : "") << "displacement_m,force_N\n" << std::setprecision(17);
     for (const afm::CurveSample& s : result.curve) {
-      out << s.time_s << ',' << s.base_z_m - z0 << ',' << s.force_apparent_N + o.noise_N * rng.normal() << '\n';
+      if (timed) out << s.time_s << ',';
+      out << s.base_z_m - z0 << ',' << s.force_apparent_N + o.noise_N * rng.normal() << '\n';
     }
   });
   std::cout << "synth: " << result.curve.size() << " samples, noise " << o.noise_N << " N, written to " << o.out << "\n";
@@ -59,7 +62,7 @@ Command add_synth(CLI::App& app) {
   sub->add_option("--set", o->sets, "Scene value to use: dotted.key=value (repeatable), e.g. the true parameters");
   sub->add_option("--noise", o->noise_N, "Standard deviation of the Gaussian noise added to the force, N");
   non_negative(sub->add_option("--seed", o->seed, "Seed of the noise"));
-  sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N)");
+  sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N; no time_s for a quasi-static scene)");
   return [sub, o]() { return sub->parsed() ? run_synth(*o) : -1; };
 }
 

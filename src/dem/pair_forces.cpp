@@ -6,7 +6,7 @@ namespace sootfit::dem {
 
 PairForces::PairForces(std::optional<ContactParams> contact, std::optional<HamakerLaw> hamaker, PairList& pairs,
                        double radius_m)
-    : contact_(contact), pairs_(pairs), radius_(radius_m) {
+    : contact_(contact), pairs_(&pairs), radius_(radius_m) {
   if (hamaker) hamaker_.emplace(*hamaker, radius_m);
 }
 
@@ -29,9 +29,9 @@ void PairForces::add_forces(ParticleState& state, double hist_dt) {
 template <bool kContact, class M, bool kHamaker>
 void PairForces::loop(ParticleState& s, double hist_dt) {
   const double R = radius_;
-  const double cut = pairs_.cutoff();
+  const double cut = pairs_->cutoff();
   const double cut2 = cut * cut;
-  for (PairEntry& e : pairs_.entries()) {
+  for (PairEntry& e : pairs_->entries()) {
     const Vec3 d = s.x[e.i] - s.x[e.j];
     const double r2 = d.squaredNorm();
     const bool touching = r2 < 4.0 * R * R;
@@ -65,7 +65,7 @@ void PairForces::loop(ParticleState& s, double hist_dt) {
 double PairForces::potential_energy(const ParticleState& s) const {
   double e = 0.0;
   const double R = radius_;
-  for (const PairEntry& p : pairs_.entries()) {
+  for (const PairEntry& p : pairs_->entries()) {
     const double gap = (s.x[p.i] - s.x[p.j]).norm() - 2.0 * R;
     if (contact_ && !p.bonded && gap < 0.0) {
       e += 0.5 * contact_->k_n * gap * gap + history_energy(*contact_, p.history);
@@ -73,6 +73,13 @@ double PairForces::potential_energy(const ParticleState& s) const {
     if (hamaker_) e += hamaker_->law().potential(R, gap);
   }
   return e;
+}
+
+std::size_t PairForces::touching(const ParticleState& s) const {
+  std::size_t n = 0;
+  const double touch2 = 4.0 * radius_ * radius_;
+  for (const PairEntry& p : pairs_->entries()) n += !p.bonded && (s.x[p.i] - s.x[p.j]).squaredNorm() < touch2 ? 1 : 0;
+  return n;
 }
 
 }  // namespace sootfit::dem

@@ -147,6 +147,37 @@ void Simulation::step() {
   }
 }
 
+std::vector<FreeCoordinate> Simulation::free_coordinates() {
+  std::vector<FreeCoordinate> out;
+  for (const auto& it : interactions_) {
+    if (const auto c = it->free_coordinate()) out.push_back(*c);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::size_t>> Simulation::touching() const {
+  std::vector<std::pair<std::string, std::size_t>> out;
+  for (const auto& it : interactions_) out.emplace_back(it->name(), it->touching(state_));
+  return out;
+}
+
+Simulation::Checkpoint Simulation::checkpoint() const {
+  Checkpoint c{state_, pair_list_, {}, necks_ ? necks_->clone() : nullptr, time_s_, steps_, breaks_.size(), dt_s_};
+  for (const auto& it : interactions_) c.interactions.push_back(it->clone());
+  return c;
+}
+
+void Simulation::restore(const Checkpoint& c) {
+  state_ = c.state;
+  if (pair_list_) *pair_list_ = *c.pair_list;
+  for (std::size_t k = 0; k < interactions_.size(); ++k) interactions_[k]->assign_from(*c.interactions[k]);
+  if (necks_) necks_ = c.necks->clone();
+  time_s_ = c.time_s;
+  steps_ = c.steps;
+  breaks_.resize(c.breaks);
+  dt_s_ = c.dt_s;
+}
+
 void Simulation::run(std::uint64_t steps) {
   for (std::uint64_t s = 0; s < steps; ++s) step();
 }

@@ -44,4 +44,10 @@ double SubstrateForces::potential_energy(const ParticleState& s) const {
   return e;
 }
 
+std::size_t SubstrateForces::touching(const ParticleState& s) const {
+  std::size_t n = 0;
+  for (const Vec3& x : s.x) n += x.z() - params_.z_m < radius_ ? 1 : 0;
+  return n;
+}
+
 }  // namespace sootfit::dem

@@ -166,6 +166,10 @@ ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, c
   const PreparedCurve& c = curves_[k];
   const afm::Scene s = scene(k, theta);
   if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
+  if (s.quasi_static && c.spec.axis == AxisMapping::Time) {
+    throw InputError(config_.path, "curve " + c.spec.file,
+                     "the scene's quasi-static protocol has no time axis: map the curve on \"axis\": \"displacement\"");
+  }
   afm::Experiment experiment(s);
   afm::RunOptions options;
   options.stop = stop;

@@ -19,6 +19,29 @@ void write_curve_csv(const std::string& path, const std::vector<afm::CurveSample
   });
 }
 
+void write_quasi_static_curve_csv(const std::string& path, const std::vector<afm::CurveSample>& curve) {
+  write_file_atomic(path, [&](std::ostream& out) {
+    out << "base_z_m,tip_z_m,force_tip_N,force_apparent_N,relax_steps,relaxed,event\n" << std::setprecision(17);
+    for (const afm::CurveSample& s : curve) {
+      out << s.base_z_m << ',' << s.tip_z_m << ',' << s.force_tip_N << ',' << s.force_apparent_N << ',' << s.relax_steps
+          << ',' << (s.relaxed ? 1 : 0) << ',' << s.event << '\n';
+    }
+  });
+}
+
+void write_snap_events_csv(const std::string& path, const std::vector<afm::SnapEvent>& events) {
+  write_file_atomic(path, [&](std::ostream& out) {
+    out << "event,kind,base_z_m,step_m,row_before,row_after,force_apparent_before_N,force_apparent_after_N,"
+           "energy_released_J,necks_broken\n"
+        << std::setprecision(17);
+    for (const afm::SnapEvent& e : events) {
+      out << e.id << ',' << e.kind << ',' << e.base_z_m << ',' << e.step_m << ',' << e.row_before << ',' << e.row_after
+          << ',' << e.force_apparent_before_N << ',' << e.force_apparent_after_N << ',' << e.energy_released_J << ','
+          << e.necks_broken << '\n';
+    }
+  });
+}
+
 void write_events_csv(const std::string& path, const std::vector<dem::NeckBreak>& breaks) {
   write_file_atomic(path, [&](std::ostream& out) {
     out << "time_s,particle_i,particle_j,energy_J\n" << std::setprecision(17);
@@ -62,9 +85,38 @@ nlohmann::json run_summary(const afm::Scene& scene, const afm::Experiment& exper
   j["interactions"] = sim.active_interactions();
   j["pair_list_builds"] = sim.pair_list() ? sim.pair_list()->builds() : 0;
   j["warnings"] = scene.warnings;
+  if (scene.quasi_static) {
+    const afm::QuasiStaticPath& q = *scene.quasi_static;
+    std::uint64_t relax_steps = 0, most = 0;
+    for (const afm::CurveSample& s : result.curve) {
+      relax_steps += s.relax_steps;
+      most = std::max(most, s.relax_steps);
+    }
+    const double rows = static_cast<double>(std::max<std::size_t>(result.curve.size(), 1));
+    j["quasi_static"] = {{"equilibria", result.curve.size()},
+                         {"snaps", result.events.size()},
+                         {"unrelaxed_steps", result.unrelaxed_steps},
+                         {"relax_steps_total", relax_steps},
+                         {"relax_steps_per_equilibrium", static_cast<double>(relax_steps) / rows},
+                         {"relax_steps_most", most},
+                         {"step_m", q.step_m},
+                         {"min_step_m", q.min_step_m},
+                         {"max_step_m", q.max_step_m},
+                         {"force_tolerance_N", q.force_tolerance_N},
+                         {"max_relax_steps", q.max_relax_steps}};
+    nlohmann::json warnings = j["warnings"];
+    for (const std::string& w : result.warnings) warnings.push_back(w);
+    if (result.unrelaxed_steps > 0) {
+      warnings.push_back(std::to_string(result.unrelaxed_steps) +
+                         " equilibria were not reached within max_relax_steps (curve.csv column relaxed = 0): raise "
+                         "max_relax_steps or force_tolerance_N");
+    }
+    j["warnings"] = warnings;
+  }
   if (scene.protocol) {
     j["probe_particle"] = scene.probe_particle;
-    j["tip_speed_m_s"] = scene.protocol->approach_speed_m_s();
+    if (scene.quasi_static) j["protocol"] = "quasi_static";
+    else j["tip_speed_m_s"] = scene.protocol->approach_speed_m_s();
     j["cantilever_mode"] = scene.cantilever.mode == afm::CantileverMode::Filter    ? "filter"
                            : scene.cantilever.mode == afm::CantileverMode::Coupled ? "coupled"
                                                                                   : "none";

@@ -79,6 +79,8 @@ afm::Scene read_scene(const std::string& path, const std::vector<SceneOverride>&
 
 namespace {
 
+const nlohmann::json kEmptyObject = nlohmann::json::object();
+
 // Reads the aggregate and places it; checks overlaps.
 std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_path, double radius,
                                  std::vector<std::string>& warnings) {
@@ -155,6 +157,74 @@ std::vector<int> uncovered_particles(const std::vector<Vec3>& x, double radius) 
   return out;
 }
 
+afm::LinearProfile read_linear_profile(const JsonObject& p, double z0, double probe_top) {
+  afm::LinearProfile lp;
+  lp.approach_speed_m_s = p.number("approach_speed_m_s", Range::positive());
+  if (p.has("turnaround_s") && p.has("indentation_m")) {
+    throw p.error("turnaround_s", "give either turnaround_s or indentation_m, not both");
+  }
+  if (p.has("turnaround_s")) {
+    lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
+  } else {
+    lp.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    if (lp.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
+  }
+  lp.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
+  lp.retract_speed_m_s = p.number_or("retract_speed_m_s", lp.approach_speed_m_s, Range::positive());
+  lp.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  if (lp.final_z_m < lp.turnaround_z_m) throw p.error("final_height_m", "must lie above the turnaround height");
+  return lp;
+}
+
+// The quasi-static path (afm/quasi_static.hpp); a speed or any other key of
+// the dynamic profiles is an unknown key here.
+afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, double probe_top) {
+  afm::QuasiStaticPath q;
+  q.start_z_m = z0;
+  if (p.has("indentation_m") == p.has("trigger_force_N")) {
+    throw p.error("indentation_m", "give exactly one of indentation_m and trigger_force_N (where the approach turns)");
+  }
+  if (p.has("indentation_m")) {
+    q.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    if (*q.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
+  } else {
+    q.trigger_force_N = p.number("trigger_force_N", Range::positive());
+  }
+  q.approach_limit_z_m = probe_top - p.number_or("approach_limit_m", 1e-5, Range::positive());
+  q.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
+  const double turn = q.turnaround_z_m ? *q.turnaround_z_m : q.approach_limit_z_m;
+  q.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  if (q.final_z_m < turn) throw p.error("final_height_m", "must lie above the turnaround height");
+  q.step_m = p.number("step_m", Range{0.0, 1e-6, true, false});
+  q.min_step_m = p.number_or("min_step_m", q.step_m / 16.0, Range::positive());
+  if (q.min_step_m > q.step_m) throw p.error("min_step_m", "must be at most step_m (" + number_text(q.step_m) + " m)");
+  q.max_step_m = p.number_or("max_step_m", 8.0 * q.step_m, Range{0.0, 1e-6, true, false});
+  if (q.max_step_m < q.step_m) throw p.error("max_step_m", "must be at least step_m (" + number_text(q.step_m) + " m)");
+  q.force_tolerance_N = p.number("force_tolerance_N", Range::positive());
+  q.max_relax_steps = static_cast<std::uint64_t>(p.integer_or("max_relax_steps", 200000, 1, 1000000000));
+  const double travel = (z0 - turn) + (q.final_z_m - turn);
+  if (travel / q.min_step_m > 1e9) {
+    throw p.error("min_step_m", "the path of " + number_text(travel) + " m would take more than 1e9 steps of min_step_m");
+  }
+  return q;
+}
+
+// A quasi-static run starts from a tip that touches nothing.
+void check_tip_outside(const afm::Scene& scene, const JsonObject& protocol) {
+  const auto& x = scene.dem.positions_m;
+  const double R = scene.dem.particles.radius_m;
+  const Vec3& probe = x[scene.probe_particle];
+  const Vec3 apex(probe.x() + scene.tip_offset_x_m, probe.y() + scene.tip_offset_y_m, scene.quasi_static->start_z_m);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double gap = afm::closest_surface_point(scene.tip->geometry, apex, x[i]).distance - R;
+    if (gap < 0.0) {
+      throw protocol.error("start_gap_m", "the tip starts inside the aggregate: particle " + std::to_string(i) +
+                                              " overlaps it by " + number_text(-gap) +
+                                              " m; expected a start height above every particle");
+    }
+  }
+}
+
 void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std::optional<JsonObject>& hamaker) {
   const double R = scene.dem.particles.radius_m;
   const JsonObject tip = root.object("tip");
@@ -181,34 +251,23 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   scene.tip_offset_y_m = p.number_or("offset_y_m", 0.0, Range{-1e-3, 1e-3, false, false});
   const double probe_top = probe.z() + R;
   const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, Range::any());
-  const std::string profile = p.string("profile", {"linear", "smooth_reversal"});
+  const std::string profile = p.string("profile", {"linear", "smooth_reversal", "quasi_static"});
   if (profile == "linear") {
-    afm::LinearProfile lp;
-    lp.approach_speed_m_s = p.number("approach_speed_m_s", Range::positive());
-    if (p.has("turnaround_s") && p.has("indentation_m")) {
-      throw p.error("turnaround_s", "give either turnaround_s or indentation_m, not both");
-    }
-    if (p.has("turnaround_s")) {
-      lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
-    } else {
-      lp.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
-      if (lp.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
-    }
-    lp.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
-    lp.retract_speed_m_s = p.number_or("retract_speed_m_s", lp.approach_speed_m_s, Range::positive());
-    lp.final_z_m = p.number_or("final_height_m", z0, Range::any());
-    if (lp.final_z_m < lp.turnaround_z_m) throw p.error("final_height_m", "must lie above the turnaround height");
-    scene.protocol.emplace(z0, lp);
-  } else {
+    scene.protocol.emplace(z0, read_linear_profile(p, z0, probe_top));
+  } else if (profile == "smooth_reversal") {
     afm::SmoothReversalProfile sp;
     sp.speed_m_s = p.number("speed_m_s", Range::positive());
     sp.t_rev_s = p.number("t_rev_s", Range::non_negative());
     sp.sharpness_1_s = p.number_or("sharpness_1_s", 1e8, Range::positive());
     sp.duration_s = p.number("duration_s", Range::positive());
     scene.protocol.emplace(z0, sp);
+  } else {
+    scene.quasi_static = read_quasi_static_path(p, z0, probe_top);
+    scene.protocol = afm::Protocol::held_at(z0);
   }
   p.finish();
   scene.tip = params;
+  if (scene.quasi_static) check_tip_outside(scene, p);
 }
 
 void read_cantilever(const JsonObject& c, afm::Scene& scene) {
@@ -216,7 +275,13 @@ void read_cantilever(const JsonObject& c, afm::Scene& scene) {
   auto& spec = scene.cantilever;
   spec.mode = mode == "filter" ? afm::CantileverMode::Filter
                                : mode == "coupled" ? afm::CantileverMode::Coupled : afm::CantileverMode::None;
-  if (spec.mode != afm::CantileverMode::None) {
+  if (scene.quasi_static && spec.mode == afm::CantileverMode::Filter) {
+    throw c.error("mode", "the quasi-static protocol has no time axis to filter: use \"coupled\" (with k_c_N_m) or \"none\"");
+  }
+  // Quasi-statically the cantilever is a spring: its frequency is not needed.
+  const bool dynamics = spec.mode != afm::CantileverMode::None &&
+                        !(scene.quasi_static && !c.has("f0_Hz") && !c.has("omega0_rad_s"));
+  if (dynamics) {
     if (c.has("f0_Hz") == c.has("omega0_rad_s")) throw c.error("f0_Hz", "give exactly one of f0_Hz and omega0_rad_s");
     const double w0 = c.has("f0_Hz") ? 2.0 * std::numbers::pi * c.number("f0_Hz", Range::positive())
                                      : c.number("omega0_rad_s", Range::positive());
@@ -293,11 +358,12 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   if (scene.tip && scene.tip->contact) {
     const bool coupled = scene.cantilever.mode == afm::CantileverMode::Coupled;
     const double w0 = scene.cantilever.params.omega0_rad_s;
-    scene.dem.other_surfaces.push_back(
-        {"tip", *scene.tip->contact, coupled ? scene.cantilever.k_c_N_m / (w0 * w0) : 0.0});
+    // The quasi-static relaxation gives the tip the mass of one particle (afm/experiment.cpp).
+    const double tip_mass = !coupled ? 0.0 : scene.quasi_static ? scene.dem.particles.mass_kg() : scene.cantilever.k_c_N_m / (w0 * w0);
+    scene.dem.other_surfaces.push_back({"tip", *scene.tip->contact, tip_mass});
   }
 
-  const JsonObject time = root.object("time");
+  const JsonObject time = root.has("time") || !scene.quasi_static ? root.object("time") : JsonObject(kEmptyObject, source, "time");
   if (time.has("dt_s") && time.value("dt_s").is_string()) {
     time.string("dt_s", {"auto"});
   } else if (time.has("dt_s")) {
@@ -306,7 +372,9 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
   const double dt = dem::time_step_of(scene.dem);
   if (time.has("steps") && time.has("duration_s")) throw time.error("steps", "give either steps or duration_s, not both");
-  if (time.has("steps")) {
+  if (scene.quasi_static) {
+    // The path sets the run: steps and duration_s stay unknown keys here.
+  } else if (time.has("steps")) {
     scene.steps = static_cast<std::uint64_t>(time.integer("steps", 0, INT64_MAX));
   } else {
     const double duration = scene.protocol ? time.number_or("duration_s", scene.protocol->duration_s(), Range::positive())

@@ -105,3 +105,24 @@ TEST(Interrupt, RecoverStopsWithinTwoSecondsOnSigtermAndWritesAnIncompleteReport
 }
 
 }  // namespace
+
+// The quasi-static protocol behaves alike: the one-particle jump-to-contact
+// scene with a step of 1 pm (30 000 equilibria of about 1 ms each, far longer
+// than the wait) stops within 2 s with 130, its curve and summary marked incomplete.
+TEST(Interrupt, QuasiStaticSimulateStopsAndWritesAnIncompleteRun) {
+  const ScratchDir dir("interrupt_quasi_static");
+  const fs::path out = dir / "out";
+  Child child({"simulate", kSource + "/data/scenes/study_quasi_static/jump_to_contact.json", "-q", "-o", out.string(),
+               "--set", "protocol.step_m=1e-12", "--set", "protocol.min_step_m=1e-12", "--set", "protocol.max_step_m=1e-12"},
+              dir / "stdout.txt", dir / "stderr.txt");
+  const auto [ended, seconds] = interrupt(child, SIGINT, dir / "stderr.txt");
+  EXPECT_EQ(ended.exit_code, 130) << "signal " << ended.signal << "; " << slurp(dir / "stderr.txt");
+  EXPECT_LT(seconds, kMaxSecondsToStop);
+  const json summary = json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(summary.at("complete"), false);
+  EXPECT_GT(summary.at("quasi_static").at("equilibria").get<int>(), 10);
+  const std::string curve = slurp(out / "curve.csv");
+  EXPECT_EQ(curve.rfind("base_z_m,tip_z_m,force_tip_N,force_apparent_N,relax_steps,relaxed,event\n", 0), 0u);
+  EXPECT_EQ(curve.back(), '\n');
+  expect_no_temporary_files(out);
+}

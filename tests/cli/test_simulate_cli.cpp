@@ -154,6 +154,28 @@ TEST_F(SimulateCli, CoupledModeAddsTheBaseColumn) {
   EXPECT_GT(rows, 100);
 }
 
+// The quasi-static protocol writes one curve row per equilibrium, one event
+// row per snap (the jump to contact, the tip's release and its jump off) and
+// the neck ruptures apart, with the columns data/scenes/README.md names.
+TEST_F(SimulateCli, QuasiStaticWritesEquilibriaAndSnaps) {
+  const std::string scene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/study_quasi_static/jump_to_contact.json";
+  const RunResult r = run({"simulate", scene, "-q", "-o", (dir_ / "qs").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(first_line(dir_ / "qs" / "curve.csv"), "base_z_m,tip_z_m,force_tip_N,force_apparent_N,relax_steps,relaxed,event");
+  EXPECT_EQ(first_line(dir_ / "qs" / "events.csv"),
+            "event,kind,base_z_m,step_m,row_before,row_after,force_apparent_before_N,force_apparent_after_N,"
+            "energy_released_J,necks_broken");
+  EXPECT_EQ(first_line(dir_ / "qs" / "ruptures.csv"), "time_s,particle_i,particle_j,energy_J");
+  const std::string events = slurp(dir_ / "qs" / "events.csv");
+  EXPECT_TRUE(contains(events, ",tip_contact,")) << events;
+  EXPECT_TRUE(contains(events, ",tip_jump_off,")) << events;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "qs" / "summary.json"));
+  EXPECT_EQ(summary["protocol"], "quasi_static");
+  EXPECT_EQ(summary["quasi_static"]["snaps"], 3);
+  EXPECT_EQ(summary["quasi_static"]["unrelaxed_steps"], 0);
+  EXPECT_TRUE(contains(r.out, "equilibria")) << r.out;
+}
+
 TEST_F(SimulateCli, TrajectoryRunWritesHdf5AndXdmf) {
   const RunResult r = simulate("traj", {"--set", "output.trajectory_every_steps=20000"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

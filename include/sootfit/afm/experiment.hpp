@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "sootfit/afm/quasi_static.hpp"
 #include "sootfit/afm/scene.hpp"
 #include "sootfit/dem/simulation.hpp"
 
@@ -18,12 +19,29 @@ struct CurveSample {
   double base_z_m;          // cantilever base (coupled mode; the apex path otherwise)
   double force_tip_N;       // g(t): z-force of the particles on the tip, positive = compression
   double force_apparent_N;  // what the instrument reports
+  // The quasi-static protocol: relaxation steps to this equilibrium, whether
+  // it was reached within max_relax_steps, and the snap it ends (0: none).
+  std::uint64_t relax_steps = 0;
+  bool relaxed = true;
+  int event = 0;
+};
+
+// Where a quasi-static run stands (the approach with a trigger counts up to
+// its limit, so the planned travel is an upper bound).
+struct QuasiStaticProgress {
+  double travelled_m;
+  double planned_m;
+  std::size_t equilibria;
+  std::size_t snaps;
+  std::uint64_t relax_steps;
+  double wall_s;
 };
 
 struct RunOptions {
   // Called about every `progress_every_s` of wall time.
   std::function<void(std::uint64_t step, std::uint64_t total, double time_s, double wall_s)> progress;
   double progress_every_s = 2.0;
+  std::function<void(const QuasiStaticProgress&)> quasi_static_progress;
   // Called every scene.output.trajectory_every_steps steps (and at step 0).
   std::function<void(std::uint64_t step, const dem::Simulation&, const Vec3& tip_apex)> frame;
   // Set (e.g. by a signal handler) to stop early; the result is then incomplete.
@@ -36,6 +54,11 @@ struct ExperimentResult {
   std::uint64_t steps_done = 0;
   bool complete = true;
   double wall_seconds = 0.0;
+  // The quasi-static protocol only.
+  bool quasi_static = false;
+  std::vector<SnapEvent> events;
+  std::size_t unrelaxed_steps = 0;     // rows whose relaxation ran out of max_relax_steps
+  std::vector<std::string> warnings;
 };
 
 class Experiment {
@@ -52,6 +75,8 @@ class Experiment {
 
  private:
   CurveSample sample() const;
+  ExperimentResult run_dynamic(const RunOptions& options);
+  ExperimentResult run_quasi_static(const RunOptions& options);
 
   const Scene& scene_;
   std::unique_ptr<dem::Simulation> sim_;

@@ -26,6 +26,9 @@ class Protocol {
  public:
   Protocol(double start_z_m, const LinearProfile& profile);
   Protocol(double start_z_m, const SmoothReversalProfile& profile);
+  // The path held at one height (the quasi-static protocol moves it in steps
+  // between relaxations): z = z_m, v = 0.
+  static Protocol held_at(double z_m);
 
   double z(double t_s) const;
   double v(double t_s) const;
@@ -35,12 +38,14 @@ class Protocol {
   double approach_speed_m_s() const;
 
  private:
-  bool smooth_;
+  enum class Kind { Linear, SmoothReversal, Held };
+  Protocol(Kind kind, double start_z_m);
+  Kind kind_;
   double z0_;
   LinearProfile linear_{};
   SmoothReversalProfile smooth_profile_{};
   double t_turn_ = 0.0, t_dwell_end_ = 0.0;
-  double duration_;
+  double duration_ = 0.0;
 };
 
 }  // namespace sootfit::afm

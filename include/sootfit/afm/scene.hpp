@@ -8,6 +8,7 @@
 
 #include "sootfit/afm/cantilever.hpp"
 #include "sootfit/afm/protocol.hpp"
+#include "sootfit/afm/quasi_static.hpp"
 #include "sootfit/afm/tip.hpp"
 #include "sootfit/dem/simulation_spec.hpp"
 
@@ -44,7 +45,8 @@ struct Scene {
   dem::SimulationSpec dem;
   NeckSummary neck_summary;
   std::optional<TipParams> tip;
-  std::optional<Protocol> protocol;  // with a tip
+  std::optional<Protocol> protocol;  // with a tip (held at the start height for the quasi-static protocol)
+  std::optional<QuasiStaticPath> quasi_static;  // protocol.profile "quasi_static"
   int probe_particle = -1;           // the particle under the tip at the start
   double tip_offset_x_m = 0.0;       // tip axis relative to the probe centre, in x-y
   double tip_offset_y_m = 0.0;

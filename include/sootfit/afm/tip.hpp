@@ -51,7 +51,7 @@ struct TipParams {
   std::optional<dem::HamakerLaw> hamaker;  // geometry is set from the tip shape
 };
 
-class TipBody final : public dem::Interaction {
+class TipBody final : public dem::CopyableInteraction<TipBody> {
  public:
   TipBody(const TipParams& params, const Protocol& protocol, double x_m, double y_m,
           std::optional<CoupledCantilever> cantilever, std::size_t n_particles, double radius_m);
@@ -61,6 +61,17 @@ class TipBody final : public dem::Interaction {
   std::string name() const override { return "tip"; }
   void kick(double half_dt_s) override;
   void drift(double t_next_s, double dt_s) override;
+  std::size_t touching(const dem::ParticleState& state) const override;
+  std::optional<dem::FreeCoordinate> free_coordinate() override;
+
+  // Holds the base (coupled mode) or the tip (rigid) at z_m from now on; on
+  // the cantilever the tip stays where it is and the deflection takes up the move.
+  void hold_base_at(double z_m);
+  // Quasi-static shortcut: a tip on its cantilever that no particle acts on
+  // at its last evaluation, and none would act on anywhere on the straight
+  // way to its spring's rest position, is put there at rest (its one
+  // equilibrium). True when it moved; the caller then re-evaluates forces.
+  bool settle_if_free(const dem::ParticleState& state);
 
   // z-force of all particles on the tip at the last evaluation (positive:
   // pushed up, i.e. compression), summed in particle order.
@@ -74,6 +85,7 @@ class TipBody final : public dem::Interaction {
   template <bool kContact, class M, bool kHamaker>
   void loop(dem::ParticleState& state, double hist_dt);
   double velocity_z() const;
+  bool acts_on_any(const dem::ParticleState& state, const Vec3& apex) const;
 
   TipParams params_;
   std::optional<dem::HamakerForce> hamaker_;

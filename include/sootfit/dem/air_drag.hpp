@@ -38,7 +38,7 @@ struct AirDragParams {
 double cunningham_correction(double knudsen);
 double rotational_slip_correction(double knudsen);
 
-class AirDrag : public Interaction {
+class AirDrag : public CopyableInteraction<AirDrag> {
  public:
   AirDrag(const AirDragParams& params, double radius_m);
   void add_forces(ParticleState& state, double hist_dt) override;

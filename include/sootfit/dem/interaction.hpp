@@ -2,11 +2,20 @@
 // An interaction adds forces and torques to the particle state. A simulation
 // holds only the interactions its scene enabled (OpenMM-style: adding one
 // never touches the integrator).
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "sootfit/dem/particles.hpp"
 
 namespace sootfit::dem {
+
+// The one free coordinate of a body an interaction owns (the tip hanging on
+// its cantilever spring), as a relaxation sees it.
+struct FreeCoordinate {
+  double* velocity_m_s;  // its rate of change, modified by the relaxation
+  double force_N;        // net force on it at the last evaluation
+};
 
 class Interaction {
  public:
@@ -23,6 +32,28 @@ class Interaction {
   // positions move to time t_next_s. Particle-only interactions ignore them.
   virtual void kick(double /*half_dt_s*/) {}
   virtual void drift(double /*t_next_s*/, double /*dt_s*/) {}
+  // How many particles (or pairs) touch the surfaces of this interaction at
+  // the given state; the quasi-static protocol tells snaps by changes in it.
+  virtual std::size_t touching(const ParticleState& /*state*/) const { return 0; }
+  // That body's free coordinate, if it has one.
+  virtual std::optional<FreeCoordinate> free_coordinate() { return std::nullopt; }
+
+  // Checkpoints (Simulation::checkpoint): a copy of this interaction's state,
+  // and copying such a state back (other is of the same type).
+  virtual std::unique_ptr<Interaction> clone() const = 0;
+  virtual void assign_from(const Interaction& other) = 0;
+};
+
+// clone() and assign_from() by the copy operations of Derived.
+template <class Derived>
+class CopyableInteraction : public Interaction {
+ public:
+  std::unique_ptr<Interaction> clone() const override {
+    return std::make_unique<Derived>(static_cast<const Derived&>(*this));
+  }
+  void assign_from(const Interaction& other) override {
+    static_cast<Derived&>(*this) = static_cast<const Derived&>(other);
+  }
 };
 
 }  // namespace sootfit::dem

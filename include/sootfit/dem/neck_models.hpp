@@ -20,6 +20,7 @@ class BondedContactNecks final : public NeckModel {
   double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return false; }
   std::string name() const override { return "bonded_contact"; }
+  std::unique_ptr<NeckModel> clone() const override { return std::make_unique<BondedContactNecks>(*this); }
 
  private:
   template <class M, bool kTrackEnergy>
@@ -54,6 +55,7 @@ class ConnectorSpringNecks final : public NeckModel {
   double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return true; }
   std::string name() const override { return "connector_springs"; }
+  std::unique_ptr<NeckModel> clone() const override { return std::make_unique<ConnectorSpringNecks>(*this); }
 
  private:
   struct Anchors {

@@ -61,6 +61,8 @@ class NeckModel {
   virtual double potential_energy(const ParticleState& state) const = 0;
   virtual bool needs_orientation() const = 0;
   virtual std::string name() const = 0;
+  // A copy of the model with its necks and history (Simulation::checkpoint).
+  virtual std::unique_ptr<NeckModel> clone() const = 0;
 
   // Removes every neck whose stored energy, as of the last add_forces, is at
   // least its E_crit; returns the breaks.

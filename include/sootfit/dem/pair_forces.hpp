@@ -9,7 +9,7 @@
 
 namespace sootfit::dem {
 
-class PairForces final : public Interaction {
+class PairForces final : public CopyableInteraction<PairForces> {
  public:
   // Either part may be absent; an absent part is compiled out of the loop.
   PairForces(std::optional<ContactParams> contact, std::optional<HamakerLaw> hamaker, PairList& pairs,
@@ -17,6 +17,8 @@ class PairForces final : public Interaction {
   void add_forces(ParticleState& state, double hist_dt) override;
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override;
+  // Pairs in frictional contact (touching and not joined by a neck).
+  std::size_t touching(const ParticleState& state) const override;
 
  private:
   template <bool kContact, class M, bool kHamaker>
@@ -24,7 +26,7 @@ class PairForces final : public Interaction {
 
   std::optional<ContactParams> contact_;
   std::optional<HamakerForce> hamaker_;
-  PairList& pairs_;
+  PairList* pairs_;  // the simulation's list (a pointer, so that checkpoints can copy this)
   double radius_;
 };
 

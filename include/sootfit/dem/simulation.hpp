@@ -29,6 +29,34 @@ class Simulation {
   void step();
   void run(std::uint64_t steps);
 
+  // What a quasi-static relaxation needs (fire_relaxation.hpp): the step size
+  // may change between steps (the stability checks follow it), velocities
+  // are modified between steps, and forces re-evaluated without advancing
+  // the history springs after such a change.
+  void set_dt_s(double dt_s) { dt_s_ = dt_s; }
+  ParticleState& mutable_state() { return state_; }
+  void refresh_forces() { compute_forces(0.0); }
+  // The free coordinates of the bodies the interactions own (the coupled tip).
+  std::vector<FreeCoordinate> free_coordinates();
+  // Per interaction, its name and how many particles (or pairs) touch its
+  // surfaces now (Interaction::touching).
+  std::vector<std::pair<std::string, std::size_t>> touching() const;
+
+  // The whole dynamic state (particles, contact and neck histories, the
+  // bodies of the interactions, time and breaks), to go back to.
+  struct Checkpoint {
+    ParticleState state;
+    std::optional<PairList> pair_list;
+    std::vector<std::unique_ptr<Interaction>> interactions;
+    std::unique_ptr<NeckModel> necks;
+    double time_s;
+    std::uint64_t steps;
+    std::size_t breaks;
+    double dt_s;
+  };
+  Checkpoint checkpoint() const;
+  void restore(const Checkpoint& checkpoint);
+
   double time_s() const { return time_s_; }
   std::uint64_t steps_done() const { return steps_; }
   double dt_s() const { return dt_s_; }

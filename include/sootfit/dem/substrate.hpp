@@ -17,12 +17,13 @@ struct SubstrateParams {
   std::optional<HamakerLaw> hamaker;  // geometry is forced to sphere-plane
 };
 
-class SubstrateForces final : public Interaction {
+class SubstrateForces final : public CopyableInteraction<SubstrateForces> {
  public:
   SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m);
   void add_forces(ParticleState& state, double hist_dt) override;
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override { return "substrate"; }
+  std::size_t touching(const ParticleState& state) const override;
   // Total force the particles exert on the substrate at the last evaluation.
   const Vec3& force_on_substrate() const { return reaction_; }
 

@@ -1,0 +1,74 @@
+#pragma once
+// Relaxation to mechanical equilibrium by FIRE, the fast inertial relaxation
+// engine (Bitzek, Koskinen, Gaehler, Moseler, Gumbsch, Phys. Rev. Lett. 97,
+// 170201 (2006)), on top of the simulation's own velocity Verlet step.
+//
+// After each step the power P = sum F.v + tau.w (+ the free coordinates of
+// the bodies) decides: P > 0 mixes each velocity towards its force,
+// v <- (1 - alpha) v + alpha |v| F/|F| (translations with the free
+// coordinates, rotations apart), and after N_min such steps the step grows
+// by f_inc and alpha shrinks by f_alpha; P <= 0 stops every velocity, halves
+// the step and restarts alpha. Why it finds the same equilibria as slow
+// dynamics: the forces are the model's own, unchanged; FIRE only replaces
+// the path's inertia and dissipation, and a state where every static force
+// vanishes is an equilibrium whatever path led there. The history springs
+// (friction, necks) advance along that path as in any dynamics, so with
+// friction the state reached can depend on the path; that is why the
+// quasi-static curves are checked against slow dynamic runs (README).
+//
+// Equilibrium: with every velocity set to zero, the largest net force on
+// any particle and on any free coordinate is below the force tolerance, and
+// the largest torque below the torque tolerance.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+
+#include "sootfit/dem/simulation.hpp"
+
+namespace sootfit::dem {
+
+struct RelaxationParams {
+  double force_tolerance_N = 0.0;
+  double torque_tolerance_N_m = 0.0;
+  std::uint64_t max_steps = 0;
+  // FIRE's constants, as published.
+  int n_min = 5;
+  double f_inc = 1.1;
+  double f_dec = 0.5;
+  double alpha_start = 0.1;
+  double f_alpha = 0.99;
+  // Largest step: this many times the simulation's step, and at most this
+  // fraction of its stability limit.
+  double dt_max_factor = 10.0;
+  double dt_max_fraction_of_limit = 0.7;
+  // Asked every check_every steps: true gives the relaxation up (the
+  // quasi-static protocol stops a step as soon as it snaps, to take it again smaller).
+  std::function<bool()> abandon;
+  // Asked as often: true when it moved the state to a known equilibrium of
+  // some part of it (the free tip); forces are then re-evaluated.
+  std::function<bool()> settle;
+  std::uint64_t check_every = 200;
+};
+
+struct RelaxationResult {
+  bool converged = false;
+  bool stopped = false;          // a stop request ended it
+  bool abandoned = false;        // params.abandon ended it
+  std::uint64_t steps = 0;
+  double max_force_N = 0.0;      // at the end, with velocities zeroed when converged
+  double max_torque_N_m = 0.0;
+};
+
+// Largest net force and torque on a particle and on a free coordinate at the
+// simulation's last force evaluation.
+struct ForceResidual {
+  double force_N = 0.0;
+  double torque_N_m = 0.0;
+};
+ForceResidual force_residual(Simulation& sim);
+
+// Relaxes the simulation's state in place. The simulation's dt is restored
+// afterwards; its step counter and time advance by the steps taken.
+RelaxationResult relax(Simulation& sim, const RelaxationParams& params, const std::atomic<bool>* stop = nullptr);
+
+}  // namespace sootfit::dem

@@ -1,0 +1,289 @@
+// Experiment::run_quasi_static: the base moves in adaptive steps along the
+// quasi-static path, with a relaxation to equilibrium after each step.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "sootfit/afm/experiment.hpp"
+#include "sootfit/dem/fire_relaxation.hpp"
+
+namespace sootfit::afm {
+
+namespace {
+
+// What touches what, and how many necks broke so far: a snap changes it.
+struct Topology {
+  std::size_t breaks = 0;
+  std::map<std::string, std::size_t> touching;  // "tip", "substrate", "pair"
+};
+
+Topology topology_of(const dem::Simulation& sim) {
+  Topology t;
+  t.breaks = sim.breaks().size();
+  for (const auto& [name, count] : sim.touching()) {
+    const std::string label = name == "tip" || name == "substrate" ? name : "pair";
+    if (name != "air_drag") t.touching[label] += count;
+  }
+  return t;
+}
+
+// How far a relaxation moved things: a particle, and the tip (up positive).
+struct Moves {
+  bool particle_jumped = false;
+  double tip_dz_m = 0.0;
+};
+
+// The kinds of snap between two topologies, '+'-joined ("" when none).
+std::string snap_kind(const Topology& before, const Topology& after, const Moves& moves, double jump_m) {
+  std::vector<std::string> kinds;
+  if (after.breaks > before.breaks) kinds.push_back("neck_rupture");
+  for (const auto& [label, count] : after.touching) {
+    const auto was = before.touching.find(label);
+    const std::size_t old = was == before.touching.end() ? 0 : was->second;
+    if (count > old) kinds.push_back(label + "_contact");
+    if (count < old) kinds.push_back(label + "_release");
+  }
+  if (moves.tip_dz_m > jump_m) kinds.push_back("tip_jump_off");
+  if (moves.tip_dz_m < -jump_m) kinds.push_back("tip_jump_in");
+  if (moves.particle_jumped && kinds.empty()) kinds.push_back("jump");
+  std::string out;
+  for (const std::string& k : kinds) out += (out.empty() ? "" : "+") + k;
+  return out;
+}
+
+// A relaxation that moves some particle farther than this fraction of the
+// radius is a snap even when nothing starts or stops touching.
+constexpr double kJumpFractionOfRadius = 0.25;
+
+class QuasiStaticRun {
+ public:
+  QuasiStaticRun(const Scene& scene, dem::Simulation& sim, TipBody& tip, const RunOptions& options,
+                 ExperimentResult& result)
+      : scene_(scene), path_(*scene.quasi_static), sim_(sim), tip_(tip), options_(options), result_(result) {
+    relax_.force_tolerance_N = path_.force_tolerance_N;
+    relax_.torque_tolerance_N_m = path_.force_tolerance_N * scene.dem.particles.radius_m;
+    relax_.max_steps = path_.max_relax_steps;
+    relax_.settle = [this]() { return tip_.settle_if_free(sim_.state()); };
+    const double approach = path_.start_z_m - (path_.turnaround_z_m ? *path_.turnaround_z_m : path_.approach_limit_z_m);
+    travel_total_m_ = approach + std::abs(path_.final_z_m - (path_.start_z_m - approach));
+  }
+
+  void run() {
+    base_z_ = path_.start_z_m;
+    tip_.hold_base_at(base_z_);
+    const dem::RelaxationResult first = dem::relax(sim_, relax_, options_.stop);
+    if (first.stopped) return stop();
+    topology_ = topology_of(sim_);
+    record(first, 0);
+    const double turn = path_.turnaround_z_m ? *path_.turnaround_z_m : path_.approach_limit_z_m;
+    if (!advance_to(turn, true)) return;
+    if (path_.trigger_force_N && apparent_N() < *path_.trigger_force_N) {
+      result_.warnings.push_back("the trigger force " + std::to_string(*path_.trigger_force_N) +
+                                 " N was not reached before the approach limit; retracting from there");
+    }
+    if (path_.dwell_s > 0.0 && !dwell()) return;
+    advance_to(path_.final_z_m, false);
+  }
+
+ private:
+  double apparent_N() const {
+    return tip_.coupled() ? scene_.cantilever.k_c_N_m * tip_.deflection_m() : tip_.force_z_N();
+  }
+
+  void stop() { result_.complete = false; }
+  double jump_m() const { return kJumpFractionOfRadius * scene_.dem.particles.radius_m; }
+
+  void record(const dem::RelaxationResult& r, int event) {
+    CurveSample s{sim_.time_s(), tip_.apex().z(), tip_.base_z_m(), tip_.force_z_N(), apparent_N()};
+    s.relax_steps = r.steps;
+    s.relaxed = r.converged;
+    s.event = event;
+    if (!r.converged) ++result_.unrelaxed_steps;
+    const std::uint64_t every = scene_.output.trajectory_every_steps;
+    if (options_.frame && every > 0 && result_.curve.size() % every == 0) options_.frame(result_.curve.size(), sim_, tip_.apex());
+    result_.curve.push_back(s);
+  }
+
+  // Moves the base to `target` in adaptive steps; with `approach` and a
+  // trigger, stops early once the apparent force reaches it. False when stopped.
+  bool advance_to(double target, bool approach) {
+    const double dir = target < base_z_ ? -1.0 : 1.0;
+    const double tiny = 1e-6 * path_.min_step_m;
+    double h = path_.step_m;
+    bool refining = false;      // a snap lies before refine_until: keep the step small
+    double refine_until = 0.0;
+    while (dir * (target - base_z_) > tiny) {
+      if (options_.stop && options_.stop->load(std::memory_order_relaxed)) {
+        stop();
+        return false;
+      }
+      const double step = std::min(h, dir * (target - base_z_));
+      const bool can_refine = step > path_.min_step_m * (1.0 + 1e-9);
+      const Attempt a = attempt(base_z_ + dir * step, can_refine);
+      if (a.stopped) {
+        stop();
+        return false;
+      }
+      if (!a.kind.empty() && can_refine) {
+        sim_.restore(a.before);
+        refining = true;
+        refine_until = base_z_ + dir * step;
+        h = std::max(0.5 * step, path_.min_step_m);
+        continue;
+      }
+      accept(a, step);
+      report_progress();
+      if (!a.kind.empty() || dir * (refine_until - base_z_) <= tiny) refining = false;
+      if (!refining) h = next_step(h, a.force_change_N);
+      if (approach && path_.trigger_force_N && apparent_N() >= *path_.trigger_force_N) return true;
+    }
+    return true;
+  }
+
+  // Where the force changes little (by less than 5 force tolerances over the
+  // step), the step doubles up to max_step_m; where it changes by more than
+  // 10, a coarse step returns to step_m; a fine step (after a snap) doubles
+  // back towards step_m in either case.
+  double next_step(double h, double force_change_N) const {
+    const double little = 10.0 * path_.force_tolerance_N;
+    const double change = std::abs(force_change_N);
+    if (change < 0.5 * little) return std::min(2.0 * h, path_.max_step_m);
+    if (h >= path_.step_m) return change > little ? path_.step_m : h;
+    return std::min(2.0 * h, path_.step_m);
+  }
+
+  struct Attempt {
+    dem::Simulation::Checkpoint before;
+    dem::RelaxationResult relaxation;
+    Topology topology;
+    std::string kind;
+    double energy_released_J = 0.0;
+    double force_change_N = 0.0;
+    bool stopped = false;
+  };
+
+  // Moves the base to z and relaxes (reporting progress on the way). With
+  // `give_up_on_snap`, the relaxation stops as soon as the step shows a snap
+  // (the step will be taken again smaller).
+  Attempt attempt(double z, bool give_up_on_snap) {
+    Attempt a{sim_.checkpoint(), {}, {}, "", 0.0, 0.0, false};
+    const double force_before = apparent_N();
+    const std::vector<dem::Vec3> x_before = sim_.state().x;
+    const double tip_z_before = tip_.apex().z();
+    const double imposed = tip_.coupled() ? 0.0 : z - tip_.base_z_m();  // a rigid tip moves with the base
+    tip_.hold_base_at(z);
+    sim_.refresh_forces();
+    const double energy_start = sim_.potential_energy_J();
+    auto snap_now = [&]() { return snap_kind(topology_, topology_of(sim_), moves_since(x_before, tip_z_before + imposed), jump_m()); };
+    dem::RelaxationParams params = relax_;
+    params.abandon = [&]() {
+      report_progress();
+      return give_up_on_snap && !snap_now().empty();
+    };
+    a.relaxation = dem::relax(sim_, params, options_.stop);
+    a.stopped = a.relaxation.stopped;
+    if (a.stopped) return a;
+    a.energy_released_J = energy_start - sim_.potential_energy_J();
+    a.force_change_N = apparent_N() - force_before;
+    a.topology = topology_of(sim_);
+    a.kind = snap_now();
+    return a;
+  }
+
+  // How far the particles and the tip moved from where they were.
+  Moves moves_since(const std::vector<dem::Vec3>& x_before, double tip_z_before) const {
+    const double jump = jump_m();
+    Moves moves;
+    moves.tip_dz_m = tip_.apex().z() - tip_z_before;
+    for (std::size_t i = 0; i < x_before.size() && !moves.particle_jumped; ++i) {
+      moves.particle_jumped = (sim_.state().x[i] - x_before[i]).squaredNorm() > jump * jump;
+    }
+    return moves;
+  }
+
+  void accept(const Attempt& a, double step) {
+    const double force_before = result_.curve.back().force_apparent_N;
+    base_z_ = tip_.base_z_m();
+    travelled_m_ += step;
+    int event = 0;
+    if (!a.kind.empty()) {
+      SnapEvent e;
+      e.id = static_cast<int>(result_.events.size()) + 1;
+      e.kind = a.kind;
+      e.base_z_m = base_z_;
+      e.step_m = step;
+      e.row_before = result_.curve.size() - 1;
+      e.row_after = result_.curve.size();
+      e.force_apparent_before_N = force_before;
+      e.force_apparent_after_N = apparent_N();
+      e.energy_released_J = a.energy_released_J;
+      e.necks_broken = static_cast<int>(a.topology.breaks - topology_.breaks);
+      result_.events.push_back(e);
+      event = e.id;
+    }
+    topology_ = a.topology;
+    record(a.relaxation, event);
+  }
+
+  // Ordinary dynamics with the base held for dwell_s, then relaxed again.
+  bool dwell() {
+    const auto steps = static_cast<std::uint64_t>(std::ceil(path_.dwell_s / sim_.dt_s()));
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      if (options_.stop && options_.stop->load(std::memory_order_relaxed)) {
+        stop();
+        return false;
+      }
+      sim_.step();
+    }
+    const double before = apparent_N();
+    Attempt a{sim_.checkpoint(), dem::relax(sim_, relax_, options_.stop), topology_of(sim_), "", 0.0, 0.0, false};
+    if (a.relaxation.stopped) {
+      stop();
+      return false;
+    }
+    a.kind = snap_kind(topology_, a.topology, Moves{}, jump_m());
+    a.force_change_N = apparent_N() - before;
+    accept(a, 0.0);
+    return true;
+  }
+
+  void report_progress() {
+    if (!options_.quasi_static_progress) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_report_).count() < options_.progress_every_s) return;
+    last_report_ = now;
+    QuasiStaticProgress p{travelled_m_, travel_total_m_, result_.curve.size(), result_.events.size(),
+                          sim_.steps_done(), std::chrono::duration<double>(now - start_).count()};
+    options_.quasi_static_progress(p);
+  }
+
+  const Scene& scene_;
+  const QuasiStaticPath& path_;
+  dem::Simulation& sim_;
+  TipBody& tip_;
+  const RunOptions& options_;
+  ExperimentResult& result_;
+  dem::RelaxationParams relax_;
+  Topology topology_;
+  double base_z_ = 0.0;
+  double travelled_m_ = 0.0;
+  double travel_total_m_ = 0.0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_report_ = start_;
+};
+
+}  // namespace
+
+ExperimentResult Experiment::run_quasi_static(const RunOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  ExperimentResult result;
+  result.quasi_static = true;
+  QuasiStaticRun(scene_, *sim_, *tip_, options, result).run();
+  result.steps_done = sim_->steps_done();
+  result.breaks = sim_->breaks();
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace sootfit::afm

@@ -1,0 +1,129 @@
+#include "sootfit/dem/fire_relaxation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sootfit::dem {
+
+namespace {
+
+// Sets every velocity (particles, spins, free coordinates) to zero.
+void stop_all(ParticleState& s, std::vector<FreeCoordinate>& free) {
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.v[i].setZero();
+    s.w[i].setZero();
+  }
+  for (FreeCoordinate& c : free) *c.velocity_m_s = 0.0;
+}
+
+// FIRE's velocity mixing v <- (1 - alpha) v + alpha |v| F/|F| over one kind
+// of coordinate (translations with the free coordinates, or rotations).
+void mix(std::vector<Vec3>& v, const std::vector<Vec3>& f, std::vector<FreeCoordinate>* free, double alpha) {
+  double v2 = 0.0, f2 = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    v2 += v[i].squaredNorm();
+    f2 += f[i].squaredNorm();
+  }
+  if (free) {
+    for (const FreeCoordinate& c : *free) {
+      v2 += *c.velocity_m_s * *c.velocity_m_s;
+      f2 += c.force_N * c.force_N;
+    }
+  }
+  if (!(f2 > 0.0)) return;
+  const double scale = alpha * std::sqrt(v2 / f2);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = (1.0 - alpha) * v[i] + scale * f[i];
+  if (free) {
+    for (FreeCoordinate& c : *free) *c.velocity_m_s = (1.0 - alpha) * *c.velocity_m_s + scale * c.force_N;
+  }
+}
+
+double power(const ParticleState& s, const std::vector<FreeCoordinate>& free) {
+  double p = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) p += s.f[i].dot(s.v[i]) + s.tau[i].dot(s.w[i]);
+  for (const FreeCoordinate& c : free) p += c.force_N * *c.velocity_m_s;
+  return p;
+}
+
+bool within(const ForceResidual& r, const RelaxationParams& p) {
+  return r.force_N < p.force_tolerance_N && r.torque_N_m < p.torque_tolerance_N_m;
+}
+
+}  // namespace
+
+ForceResidual force_residual(Simulation& sim) {
+  const ParticleState& s = sim.state();
+  double f2 = 0.0, t2 = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    f2 = std::max(f2, s.f[i].squaredNorm());
+    t2 = std::max(t2, s.tau[i].squaredNorm());
+  }
+  ForceResidual r{std::sqrt(f2), std::sqrt(t2)};
+  for (const FreeCoordinate& c : sim.free_coordinates()) r.force_N = std::max(r.force_N, std::abs(c.force_N));
+  return r;
+}
+
+RelaxationResult relax(Simulation& sim, const RelaxationParams& p, const std::atomic<bool>* stop) {
+  RelaxationResult result;
+  ParticleState& s = sim.mutable_state();
+  const double dt0 = sim.dt_s();
+  const double dt_max = std::max(
+      dt0, std::min(p.dt_max_factor * dt0, p.dt_max_fraction_of_limit * sim.time_step_estimate().dt_stability_limit_s));
+  const double dt_min = 0.02 * dt0;
+  std::vector<FreeCoordinate> free = sim.free_coordinates();
+
+  // Starts from rest: the static forces decide.
+  stop_all(s, free);
+  sim.refresh_forces();
+  ForceResidual r = force_residual(sim);
+  double dt = dt0, alpha = p.alpha_start;
+  int positive = 0;
+  while (!within(r, p)) {
+    if (result.steps >= p.max_steps) break;
+    if (stop && stop->load(std::memory_order_relaxed)) {
+      result.stopped = true;
+      break;
+    }
+    if (result.steps % p.check_every == 0 && result.steps > 0) {
+      if (p.abandon && p.abandon()) {
+        result.abandoned = true;
+        break;
+      }
+      if (p.settle && p.settle()) {
+        sim.refresh_forces();
+        free = sim.free_coordinates();
+      }
+    }
+    sim.set_dt_s(dt);
+    sim.step();
+    ++result.steps;
+    free = sim.free_coordinates();
+    if (power(s, free) > 0.0) {
+      mix(s.v, s.f, &free, alpha);
+      mix(s.w, s.tau, nullptr, alpha);
+      if (++positive > p.n_min) {
+        dt = std::min(dt * p.f_inc, dt_max);
+        alpha *= p.f_alpha;
+      }
+    } else {
+      positive = 0;
+      dt = std::max(dt * p.f_dec, dt_min);
+      alpha = p.alpha_start;
+      stop_all(s, free);
+    }
+    r = force_residual(sim);
+    if (within(r, p)) {
+      // Confirm at rest: without the dashpots' share the static forces must pass too.
+      stop_all(s, free);
+      sim.refresh_forces();
+      r = force_residual(sim);
+    }
+  }
+  sim.set_dt_s(dt0);
+  result.converged = within(r, p);
+  result.max_force_N = r.force_N;
+  result.max_torque_N_m = r.torque_N_m;
+  return result;
+}
+
+}  // namespace sootfit::dem
