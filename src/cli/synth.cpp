@@ -41,12 +41,21 @@ int run_synth(const SynthOptions& o) {
   write_file_atomic(o.out, [&](std::ostream& out) {
     out << "# sootfit synth " << o.scene << settings << " --noise " << o.noise_N << " --seed " << o.seed << "\n";
     out << "# displacement_m is the base (or prescribed tip) height relative to its start\n";
-    // A quasi-static curve has no time axis: one row per equilibrium.
+    // A quasi-static curve has no time axis: one row per equilibrium, and a
+    // segment column, since its displacement turns at the lowest point.
     const bool timed = !result.quasi_static;
-    out << (timed ? "time_s," : "") << "displacement_m,force_N\n" << std::setprecision(17);
-    for (const afm::CurveSample& s : result.curve) {
+    std::size_t turn = 0;
+    for (std::size_t i = 0; i < result.curve.size(); ++i) {
+      if (result.curve[i].base_z_m < result.curve[turn].base_z_m) turn = i;
+    }
+    out << (timed ? "time_s," : "") << "displacement_m,force_N" << (timed ? "" : ",segment") << "\n"
+        << std::setprecision(17);
+    for (std::size_t i = 0; i < result.curve.size(); ++i) {
+      const afm::CurveSample& s = result.curve[i];
       if (timed) out << s.time_s << ',';
-      out << s.base_z_m - z0 << ',' << s.force_apparent_N + o.noise_N * rng.normal() << '\n';
+      out << s.base_z_m - z0 << ',' << s.force_apparent_N + o.noise_N * rng.normal();
+      if (!timed) out << (i <= turn ? ",approach" : ",retract");
+      out << '\n';
     }
   });
   std::cout << "synth: " << result.curve.size() << " samples, noise " << o.noise_N << " N, written to " << o.out << "\n";
@@ -62,7 +71,7 @@ Command add_synth(CLI::App& app) {
   sub->add_option("--set", o->sets, "Scene value to use: dotted.key=value (repeatable), e.g. the true parameters");
   sub->add_option("--noise", o->noise_N, "Standard deviation of the Gaussian noise added to the force, N");
   non_negative(sub->add_option("--seed", o->seed, "Seed of the noise"));
-  sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N; no time_s for a quasi-static scene)");
+  sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N; for a quasi-static scene displacement_m,force_N,segment)");
   return [sub, o]() { return sub->parsed() ? run_synth(*o) : -1; };
 }
 
