@@ -72,9 +72,18 @@ class QuasiStaticRun {
   void run() {
     base_z_ = path_.start_z_m;
     tip_.hold_base_at(base_z_);
+    const Topology at_start = topology_of(sim_);
+    const std::vector<dem::Vec3> x_start = sim_.state().x;
+    const double tip_start = tip_.apex().z();
     const dem::RelaxationResult first = dem::relax(sim_, relax_, options_.stop);
     if (first.stopped) return stop();
     topology_ = topology_of(sim_);
+    const std::string start_snap = snap_kind(at_start, topology_, moves_since(x_start, tip_start), jump_m());
+    if (!start_snap.empty()) {
+      result_.warnings.push_back("the start state is not an equilibrium: it snapped (" + start_snap +
+                                 ") in the first relaxation, before the curve's first row; start the tip farther "
+                                 "away (protocol.start_gap_m) to see that snap in the curve");
+    }
     record(first, 0);
     const double turn = path_.turnaround_z_m ? *path_.turnaround_z_m : path_.approach_limit_z_m;
     if (!advance_to(turn, true)) return;
@@ -120,7 +129,12 @@ class QuasiStaticRun {
       }
       const double step = std::min(h, dir * (target - base_z_));
       const bool can_refine = step > path_.min_step_m * (1.0 + 1e-9);
-      const Attempt a = attempt(base_z_ + dir * step, can_refine);
+      Attempt a = attempt(base_z_ + dir * step, can_refine);
+      if (!a.stopped && !a.kind.empty() && !can_refine && path_.snap_dynamics_s > 0.0) {
+        // The snap is located: take its step again along the real path.
+        sim_.restore(a.before);
+        a = attempt(base_z_ + dir * step, false, path_.snap_dynamics_s);
+      }
       if (a.stopped) {
         stop();
         return false;
@@ -165,21 +179,32 @@ class QuasiStaticRun {
 
   // Moves the base to z and relaxes (reporting progress on the way). With
   // `give_up_on_snap`, the relaxation stops as soon as the step shows a snap
-  // (the step will be taken again smaller).
-  Attempt attempt(double z, bool give_up_on_snap) {
+  // that cannot undo itself (a neck broke, the tip or a particle jumped), so
+  // that it is taken again smaller; contacts that open or close for a moment
+  // on the way count only in the relaxed state. With `dynamics_s` > 0, the
+  // step first runs that long (or until its kinetic energy has died down) with
+  // the model's ordinary dynamics: the path of a snap.
+  Attempt attempt(double z, bool give_up_on_snap, double dynamics_s = 0.0) {
     Attempt a{sim_.checkpoint(), {}, {}, "", 0.0, 0.0, false};
     const double force_before = apparent_N();
     const std::vector<dem::Vec3> x_before = sim_.state().x;
     const double tip_z_before = tip_.apex().z();
     const double imposed = tip_.coupled() ? 0.0 : z - tip_.base_z_m();  // a rigid tip moves with the base
+    const std::size_t breaks_before = sim_.breaks().size();
     tip_.hold_base_at(z);
     sim_.refresh_forces();
     const double energy_start = sim_.potential_energy_J();
-    auto snap_now = [&]() { return snap_kind(topology_, topology_of(sim_), moves_since(x_before, tip_z_before + imposed), jump_m()); };
+    auto moves = [&]() { return moves_since(x_before, tip_z_before + imposed); };
+    if (dynamics_s > 0.0 && !run_dynamics(dynamics_s)) {
+      a.stopped = true;
+      return a;
+    }
     dem::RelaxationParams params = relax_;
     params.abandon = [&]() {
       report_progress();
-      return give_up_on_snap && !snap_now().empty();
+      if (!give_up_on_snap) return false;
+      const Moves m = moves();
+      return sim_.breaks().size() > breaks_before || m.particle_jumped || std::abs(m.tip_dz_m) > jump_m();
     };
     a.relaxation = dem::relax(sim_, params, options_.stop);
     a.stopped = a.relaxation.stopped;
@@ -187,8 +212,24 @@ class QuasiStaticRun {
     a.energy_released_J = energy_start - sim_.potential_energy_J();
     a.force_change_N = apparent_N() - force_before;
     a.topology = topology_of(sim_);
-    a.kind = snap_now();
+    a.kind = snap_kind(topology_, a.topology, moves(), jump_m());
     return a;
+  }
+
+  // Ordinary dynamics for at most `duration_s`, stopped early once the
+  // kinetic energy has fallen below 1e-4 of its peak. False when stopped.
+  bool run_dynamics(double duration_s) {
+    const auto steps = static_cast<std::uint64_t>(std::ceil(duration_s / sim_.dt_s()));
+    double peak = 0.0;
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      if ((k & 255) == 0 && options_.stop && options_.stop->load(std::memory_order_relaxed)) return false;
+      sim_.step();
+      const double kinetic = (k & 63) == 0 ? sim_.kinetic_energy_J() : -1.0;
+      if (kinetic < 0.0) continue;
+      peak = std::max(peak, kinetic);
+      if (k > 1000 && kinetic < 1e-4 * peak) break;
+    }
+    return true;
   }
 
   // How far the particles and the tip moved from where they were.

@@ -2,11 +2,15 @@
 // curve against run time, one fidelity knob at a time.
 // sootfit study pipelines FIT_CONFIG --truth k=v ... --noise SIGMA [--seeds K]
 // -o DIR: synthetic recovery of the fit with each optimiser pipeline.
+// sootfit study quasi_static [SCENE ...] [-o DIR]: checks b and c of the
+// quasi-static protocol (dynamics against the quasi-static limit, and the
+// quasi-static curve at half its step and tolerance).
 #include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/fit/quasi_static_study.hpp"
 #include "sootfit/fit/study.hpp"
 
 namespace sootfit::cli {
@@ -29,6 +33,12 @@ struct PipelineArgs {
   fit::PipelineBudgets budgets;
   std::string out_dir;
   int threads = 0;
+  bool quiet = false;
+};
+
+struct QuasiStaticArgs {
+  fit::QuasiStaticStudyOptions options;
+  std::string out_dir = "data/scenes/study_quasi_static";
   bool quiet = false;
 };
 
@@ -89,6 +99,33 @@ int run_pipelines(const PipelineArgs& a) {
   return 0;
 }
 
+int run_quasi_static(QuasiStaticArgs& a) {
+  if (a.options.scenes.empty()) {
+    for (const char* name : {"dimer", "chain3", "aggregate20"})
+      a.options.scenes.push_back("data/scenes/study_quasi_static/" + std::string(name) + ".json");
+  }
+  if (!(a.options.settle_s >= 0)) throw InputError("command line", "--settle-s", "expected a time >= 0 s");
+  install_stop_handlers();
+  a.options.stop = &stop_requested();
+  if (!a.quiet) a.options.log = log_line;
+  const fit::QuasiStaticStudy study = fit::run_quasi_static_study(a.options);
+  fit::write_quasi_static_study(a.out_dir, study);
+  std::cout << fit::quasi_static_study_markdown(study) << "\nreport: " << (std::filesystem::path(a.out_dir) / "study.md").string()
+            << "\n";
+  return study.complete ? 0 : 130;
+}
+
+CLI::App* add_quasi_static(CLI::App* study, QuasiStaticArgs& a) {
+  CLI::App* sub = study->add_subcommand("quasi_static", "Validation of the quasi-static protocol: dynamics against it (check b), and its convergence (check c)");
+  sub->add_option("scenes", a.options.scenes,
+                  "Quasi-static scene files (default: dimer, chain3 and aggregate20 of data/scenes/study_quasi_static/)");
+  sub->add_option("-o,--out", a.out_dir, "Folder of study.csv and study.md (default: data/scenes/study_quasi_static)");
+  sub->add_option("--speeds", a.options.speeds_m_s, "Tip speeds of the dynamic runs, m/s")->delimiter(',');
+  sub->add_option("--settle-s", a.options.settle_s, "Settling time of the dynamic transients after a snap, s");
+  sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");
+  return sub;
+}
+
 CLI::App* add_fidelity(CLI::App* study, FidelityArgs& a) {
   CLI::App* sub = study->add_subcommand("fidelity", "Error of the apparent-force curve against run time, one fidelity knob at a time");
   sub->add_option("scene", a.scene, "Scene file (with a tip and a protocol)")->required();
@@ -127,12 +164,15 @@ CLI::App* add_pipelines(CLI::App* study, PipelineArgs& a) {
 Command add_study(CLI::App& app) {
   auto fidelity = std::make_shared<FidelityArgs>();
   auto pipelines = std::make_shared<PipelineArgs>();
-  CLI::App* study = app.add_subcommand("study", "Error against run time: fidelity knobs of a scene, or optimiser pipelines of a fit");
+  auto quasi_static = std::make_shared<QuasiStaticArgs>();
+  CLI::App* study = app.add_subcommand("study", "Error against run time: fidelity knobs of a scene, or optimiser pipelines of a fit; validation of the quasi-static protocol");
   study->require_subcommand(1);
   CLI::App* f = add_fidelity(study, *fidelity);
   CLI::App* p = add_pipelines(study, *pipelines);
-  return [study, f, p, fidelity, pipelines]() {
+  CLI::App* q = add_quasi_static(study, *quasi_static);
+  return [study, f, p, q, fidelity, pipelines, quasi_static]() {
     if (!study->parsed()) return -1;
+    if (q->parsed()) return run_quasi_static(*quasi_static);
     return f->parsed() ? run_fidelity(*fidelity) : p->parsed() ? run_pipelines(*pipelines) : -1;
   };
 }

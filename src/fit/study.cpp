@@ -23,6 +23,7 @@
 #include "sootfit/core/errors.hpp"
 #include "sootfit/dem/time_step.hpp"
 #include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/study_support.hpp"
 
 namespace sootfit::fit {
 
@@ -37,14 +38,8 @@ constexpr const char* kSpeed = "speed_factor";
 constexpr const char* kCutoff = "cutoff_gap_R";
 constexpr const char* kFilter = "filter_every_steps";
 
-// %.<digits>g
-std::string num(double v, int digits = 4) {
-  std::ostringstream o;
-  o << std::setprecision(digits) << v;
-  return o.str();
-}
-
-std::string percent(double fraction) { return std::isfinite(fraction) ? num(100.0 * fraction, 3) + " %" : "n/a"; }
+std::string num(double v, int digits = 4) { return study_number(v, digits); }
+std::string percent(double fraction) { return study_percent(fraction); }
 
 double mean(const std::vector<double>& v) {
   double s = 0.0;
@@ -67,17 +62,10 @@ struct Base {
 
 Base load_base(const std::string& path, const std::vector<io::SceneOverride>& overrides) {
   Base b;
+  SceneDocument file = read_scene_document(path);
   b.path = path;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  b.text = text.str();
-  try {
-    b.doc = json::parse(b.text);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, "", std::string("not valid JSON: ") + e.what());
-  }
+  b.text = std::move(file.text);
+  b.doc = std::move(file.doc);
   for (const io::SceneOverride& o : overrides) {
     io::set_dotted(b.doc, o.key, o.value, path);
     b.set_keys.push_back(o.key);
@@ -227,12 +215,7 @@ struct Run {
   std::string failure;
 };
 
-// CPU time of this process (the forward run is single-threaded).
-double cpu_now() {
-  timespec t{};
-  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+double cpu_now() { return process_cpu_seconds(); }
 
 // One forward run; the times cover building the experiment and running it.
 Run run_document(const Base& b, const json& doc, const FidelityOptions& o) {

@@ -40,6 +40,7 @@ set(SOOTFIT_FUZZ_LIB_SOURCES
   src/io/aggregate_io.cpp src/io/json_object.cpp src/io/measured_curve.cpp
   src/io/scene_blocks.cpp src/io/scene_reader.cpp
   src/dem/air_drag.cpp src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
+  src/dem/necks.cpp src/dem/bonded_contact_necks.cpp src/dem/connector_spring_necks.cpp
   src/afm/protocol.cpp src/afm/tip.cpp
   src/fit/features.cpp src/fit/fit_config.cpp)
 list(TRANSFORM SOOTFIT_FUZZ_LIB_SOURCES PREPEND ${SOOTFIT_ROOT}/)

@@ -6,7 +6,11 @@
 // neck ruptures, the tip or a particle jumps into or out of contact) or
 // moves a particle far is a snap: the step is taken again from the last
 // equilibrium at half the size, down to min_step_m, so that each snap is
-// located to within min_step_m of the base position.
+// located to within min_step_m of the base position. The located snap's step
+// is then taken once more along the path of the ordinary dynamics (for up to
+// snap_dynamics_s, until its kinetic energy has died down) before the final
+// relaxation, so that what happens on the way (an impact breaking a neck) is
+// the model's, not the relaxation's.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -26,6 +30,7 @@ struct QuasiStaticPath {
   double max_step_m = 0.0;               // coarsest step where the force changes little
   double force_tolerance_N = 0.0;        // equilibrium: every net force below this ...
   std::uint64_t max_relax_steps = 0;     // ... within this many relaxation steps
+  double snap_dynamics_s = 0.0;          // a located snap first runs this long with ordinary dynamics
 };
 
 // A snap between two equilibria of the curve.

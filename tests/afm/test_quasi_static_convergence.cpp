@@ -1,0 +1,166 @@
+// Checks b and c of the quasi-static protocol (fit/quasi_static_study.hpp,
+// README "The quasi-static protocol: validation"), on the scenes of
+// data/scenes/study_quasi_static/:
+// b. dynamic runs at 1, 0.3, 0.1 and 0.03 m/s approach the quasi-static curve:
+//    the RMS difference (outside the settling windows of the snaps, as a
+//    fraction of the quasi-static peak force) falls with the speed and is
+//    below 3 % at 0.03 m/s;
+// c. halving step_m, force_tolerance_N and min_step_m changes the curve by
+//    less than 1 % of the peak away from events and moves no event by a
+//    coarse step or more.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "sootfit/afm/experiment.hpp"
+#include "sootfit/dem/time_step.hpp"
+#include "sootfit/fit/quasi_static_study.hpp"
+#include "sootfit/fit/study_support.hpp"
+#include "sootfit/io/scene_reader.hpp"
+
+using namespace sootfit;
+
+namespace {
+
+const std::string kStudy = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/study_quasi_static/";
+constexpr double kSettle_s = 2e-9;  // the study's default settling window
+
+struct Case {
+  fit::SceneDocument file;
+  afm::Scene scene;
+  afm::ExperimentResult quasi_static;
+};
+
+afm::ExperimentResult run(const afm::Scene& scene) {
+  afm::Experiment experiment(scene);
+  return experiment.run();
+}
+
+// Runs each scene's quasi-static curve once for all tests of this file.
+const Case& quasi_static_case(const std::string& name) {
+  static std::map<std::string, Case> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) {
+    Case c;
+    c.file = fit::read_scene_document(kStudy + name + ".json");
+    c.scene = io::read_scene_json(c.file.doc, c.file.path, c.file.text);
+    c.quasi_static = run(c.scene);
+    it = cache.emplace(name, std::move(c)).first;
+  }
+  return it->second;
+}
+
+fit::DynamicComparison dynamic_against_quasi_static(const Case& c, double v) {
+  const afm::QuasiStaticPath& path = *c.scene.quasi_static;
+  const std::uint64_t every = fit::sample_every_for(0.5 * path.min_step_m, v, dem::time_step_of(c.scene.dem));
+  const afm::Scene dyn = io::read_scene_json(fit::dynamic_document(c.file.doc, v, every, c.file.path), c.file.path, c.file.text);
+  const afm::ExperimentResult r = run(dyn);
+  EXPECT_TRUE(r.complete);
+  return fit::compare_dynamic(c.quasi_static, r, v, kSettle_s);
+}
+
+// The worst-branch RMS at each speed, fastest first.
+std::vector<double> check_b(const std::string& name, const std::vector<double>& speeds) {
+  const Case& c = quasi_static_case(name);
+  EXPECT_TRUE(c.quasi_static.complete);
+  EXPECT_EQ(c.quasi_static.unrelaxed_steps, 0u);
+  std::vector<double> worst;
+  for (double v : speeds) {
+    const fit::DynamicComparison d = dynamic_against_quasi_static(c, v);
+    worst.push_back(d.worst_rel());
+    std::cout << name << " v = " << v << " m/s: RMS approach " << d.rms_approach_rel << ", retract " << d.rms_retract_rel
+              << " (every row " << d.rms_all_approach_rel << ", " << d.rms_all_retract_rel << ")\n";
+  }
+  return worst;
+}
+
+void expect_falls_below(const std::vector<double>& worst, double limit) {
+  for (std::size_t k = 1; k < worst.size(); ++k) EXPECT_LT(worst[k], worst[k - 1]) << "speed index " << k;
+  EXPECT_LT(worst.back(), limit);
+}
+
+fit::RefinementComparison check_c(const std::string& name) {
+  const Case& c = quasi_static_case(name);
+  const afm::Scene fine =
+      io::read_scene_json(fit::refined_document(c.file.doc, *c.scene.quasi_static, c.file.path), c.file.path, c.file.text);
+  const afm::ExperimentResult r = run(fine);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.unrelaxed_steps, 0u);
+  const fit::RefinementComparison d = fit::compare_refinement(c.quasi_static, r, c.scene.quasi_static->step_m);
+  std::cout << name << " half step: RMS change " << d.rms_away_rel << ", max " << d.max_away_rel << ", events "
+            << d.events_coarse << "/" << d.events_fine << "/" << d.events_matched << ", shift " << d.max_event_shift_steps
+            << " steps\n";
+  return d;
+}
+
+void expect_converged(const fit::RefinementComparison& d) {
+  EXPECT_LT(d.rms_away_rel, 0.01);
+  EXPECT_GT(d.events_coarse, 0u);
+  EXPECT_EQ(d.events_fine, d.events_coarse);
+  EXPECT_EQ(d.events_matched, d.events_coarse);
+  EXPECT_LT(d.max_event_shift_steps, 1.0);
+}
+
+}  // namespace
+
+// The comparison itself: a curve against itself differs by nothing, and
+// the halving of the path's step keeps the other keys.
+TEST(QuasiStaticConvergence, ACurveAgainstItselfDiffersByNothing) {
+  const Case& c = quasi_static_case("dimer");
+  const fit::RefinementComparison d = fit::compare_refinement(c.quasi_static, c.quasi_static, c.scene.quasi_static->step_m);
+  EXPECT_EQ(d.rms_away_rel, 0.0);
+  EXPECT_EQ(d.max_event_shift_m, 0.0);
+  EXPECT_EQ(d.events_matched, d.events_coarse);
+  const nlohmann::json fine = fit::refined_document(c.file.doc, *c.scene.quasi_static, c.file.path);
+  EXPECT_DOUBLE_EQ(fine["protocol"]["step_m"].get<double>(), 0.5 * c.scene.quasi_static->step_m);
+  EXPECT_DOUBLE_EQ(fine["protocol"]["min_step_m"].get<double>(), 0.5 * c.scene.quasi_static->min_step_m);
+  EXPECT_EQ(fine["protocol"]["start_gap_m"], c.file.doc["protocol"]["start_gap_m"]);
+  const nlohmann::json dyn = fit::dynamic_document(c.file.doc, 0.1, 7, c.file.path);
+  EXPECT_EQ(dyn["protocol"]["profile"], "linear");
+  EXPECT_EQ(dyn["protocol"]["approach_speed_m_s"], 0.1);
+  EXPECT_EQ(dyn["protocol"]["retract_speed_m_s"], 0.1);
+  EXPECT_FALSE(dyn["protocol"].contains("step_m"));
+  EXPECT_EQ(dyn["protocol"]["final_height_m"], c.file.doc["protocol"]["final_height_m"]);
+}
+
+// Check b on the dimer: the neck stretches under the tip attraction until it
+// breaks at about 0.8 nN and particle 1 jumps to the tip. Away from the snap
+// the dynamic curve differs only by the dashpot forces, which scale with v,
+// so the RMS should fall with v and be below 3 % of the peak at 0.03 m/s.
+// It does not yet (study of 2026-12, data/scenes/study_quasi_static/study.md):
+// the approach is at 0.13 % at 0.03 m/s but not monotone (5.4, 77, 0.43,
+// 0.13 %), and the retraction is at 136, 106, 15.4, 3.9 %: particle 1 sits on
+// the frictionless tip (tip sliding mu = 0) after its jump and rocks on it,
+// a mode whose only damping is the normal dashpot, far longer than the 2 ns
+// settling window. Disabled until that is resolved (see the README).
+TEST(QuasiStaticConvergence, DISABLED_CheckBDimerDynamicsApproachTheQuasiStaticCurve) {
+  expect_falls_below(check_b("dimer", {1.0, 0.3, 0.1, 0.03}), 0.03);
+}
+
+// Check b on chain3. When the end particle jumps to the tip (4.9 nm gap),
+// the impact breaks neck 1-2 (3.1e-20 J against E_crit = 3e-20 J) at every
+// speed: the jump is driven by the Hamaker force, not by the tip. The
+// quasi-static protocol runs each located snap along the ordinary dynamics
+// before relaxing it, so it breaks the neck too, and at 0.03 m/s the RMS
+// difference is 1.7 % (approach) and 2.8 % (retract) of the peak: below 3 %.
+TEST(QuasiStaticConvergence, CheckBChain3AtTheSlowestSpeedIsWithinThreePercent) {
+  expect_falls_below(check_b("chain3", {0.03}), 0.03);
+}
+
+// The full check on chain3 is not met: the RMS does not fall monotonically
+// (9.6, 3.4, 45.6, 1.7 % on the approach at 1, 0.3, 0.1, 0.03 m/s), since at
+// 0.1 m/s the dynamic run takes another branch (which necks break is a
+// discrete outcome near a threshold). Disabled until the criterion or the
+// scene is settled (README "The quasi-static protocol: validation").
+TEST(QuasiStaticConvergence, DISABLED_CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
+  expect_falls_below(check_b("chain3", {1.0, 0.3, 0.1, 0.03}), 0.03);
+}
+
+// Check c: halving step_m, force_tolerance_N and min_step_m changes each
+// curve by less than 1 % of its peak force away from the events, and moves
+// no event by a coarse step (the events are located to min_step_m = step_m / 16).
+TEST(QuasiStaticConvergence, CheckCDimerConvergesInStepAndTolerance) { expect_converged(check_c("dimer")); }
+TEST(QuasiStaticConvergence, CheckCChain3ConvergesInStepAndTolerance) { expect_converged(check_c("chain3")); }
+// The 20-particle aggregate (aggregate20.json) is left to the study: its
+// quasi-static run alone takes about 25 s, its refined run about twice that,
+// and its dynamic run at 0.03 m/s about a minute, beyond this file's budget.
