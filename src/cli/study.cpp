@@ -136,6 +136,10 @@ CLI::App* add_fidelity(CLI::App* study, FidelityArgs& a) {
   sub->add_option("--speed-factors", a.options.speed_factors, "Tip speeds as factors of the scene's")->delimiter(',');
   sub->add_option("--cutoffs", a.options.cutoff_multiples, "Cut-off gaps in units of the particle radius")->delimiter(',');
   sub->add_option("--filter-steps", a.options.filter_every_steps, "cantilever.filter_every_steps values")->delimiter(',');
+  sub->add_option("--step-factors", a.options.step_factors, "Quasi-static: factors on protocol.step_m (and max_step_m)")->delimiter(',');
+  sub->add_option("--force-tolerance-factors", a.options.force_tolerance_factors,
+                  "Quasi-static: factors on protocol.force_tolerance_N")->delimiter(',');
+  sub->add_option("--min-step-factors", a.options.min_step_factors, "Quasi-static: factors on protocol.min_step_m")->delimiter(',');
   sub->add_option("--tolerance", a.options.tolerance, "Recommendation: max error below this fraction of the peak force");
   sub->add_option("--timing-tolerance", a.options.timing_tolerance, "Recommendation: CPU times within this fraction count as equal");
   sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");

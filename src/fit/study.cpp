@@ -37,6 +37,9 @@ constexpr const char* kDt = "dt_fraction";
 constexpr const char* kSpeed = "speed_factor";
 constexpr const char* kCutoff = "cutoff_gap_R";
 constexpr const char* kFilter = "filter_every_steps";
+constexpr const char* kStep = "step_factor";
+constexpr const char* kForceTolerance = "force_tolerance_factor";
+constexpr const char* kMinStep = "min_step_factor";
 
 std::string num(double v, int digits = 4) { return study_number(v, digits); }
 std::string percent(double fraction) { return study_percent(fraction); }
@@ -156,8 +159,12 @@ void speed_up(json& doc, double k, const std::string& file) {
   scale_count(doc, "output.sample_every_steps", 1.0 / k, 100, file);
 }
 
-std::vector<Variant> speed_variants(const Base& b, const FidelityOptions& o) {
+std::vector<Variant> speed_variants(const Base& b, const FidelityOptions& o, std::vector<std::string>& notes) {
   std::vector<Variant> out;
+  if (b.scene.quasi_static) {
+    notes.push_back("speed_factor: skipped, the quasi-static protocol has no speed");
+    return out;
+  }
   if (o.speed_factors.empty()) return out;
   const double slowest = *std::min_element(o.speed_factors.begin(), o.speed_factors.end());
   const double v0 = b.scene.protocol->approach_speed_m_s();
@@ -204,10 +211,38 @@ std::vector<Variant> filter_variants(const Base& b, const FidelityOptions& o, st
   return mark_reference(std::move(out), false);
 }
 
+// A quasi-static knob: `factor` times the scene's protocol step, force
+// tolerance or minimum step, keeping min_step_m <= step_m <= max_step_m.
+std::vector<Variant> quasi_static_variants(const Base& b, const std::vector<double>& factors, const std::string& knob) {
+  std::vector<Variant> out;
+  if (!b.scene.quasi_static) return out;
+  const afm::QuasiStaticPath& q = *b.scene.quasi_static;
+  for (double k : factors) {
+    if (!(k > 0)) throw InputError("command line", knob + " " + num(k), "expected a factor > 0");
+    double step = q.step_m, min_step = q.min_step_m, max_step = q.max_step_m, tolerance = q.force_tolerance_N;
+    if (knob == kStep) step *= k, max_step *= k, min_step = std::min(min_step, step);
+    if (knob == kMinStep) min_step = std::min(min_step * k, step);
+    if (knob == kForceTolerance) tolerance *= k;
+    const std::string what = knob == kStep ? "step_m = " + num(step) + " m"
+                             : knob == kMinStep ? "min_step_m = " + num(min_step) + " m"
+                                                : "force_tolerance_N = " + num(tolerance) + " N";
+    Variant v = variant(b, knob, k, what);
+    v.row.scene_value = k == 1.0;
+    io::set_dotted(v.doc, "protocol.step_m", step, b.path);
+    io::set_dotted(v.doc, "protocol.min_step_m", min_step, b.path);
+    io::set_dotted(v.doc, "protocol.max_step_m", max_step, b.path);
+    io::set_dotted(v.doc, "protocol.force_tolerance_N", tolerance, b.path);
+    out.push_back(std::move(v));
+  }
+  return mark_reference(std::move(out), false);
+}
+
 // ---------------------------------------------------------------- runs
 
 struct Run {
   std::vector<double> time_s, path_z_m, force_N;
+  std::vector<double> snaps_at;  // quasi-static: the base travel of each snap
+  double step_m = 0.0;           // quasi-static: the scene's step_m
   std::uint64_t steps = 0;
   double wall_seconds = 0.0;
   double cpu_seconds = 0.0;
@@ -231,11 +266,15 @@ Run run_document(const Base& b, const json& doc, const FidelityOptions& o) {
     const afm::ExperimentResult result = experiment.run(options);
     r.steps = result.steps_done;
     r.complete = result.complete;
+    double travel_m = 0.0;  // a quasi-static curve's axis: the base travel along the path
     for (const afm::CurveSample& s : result.curve) {
-      r.time_s.push_back(s.time_s);
+      if (result.quasi_static && !r.path_z_m.empty()) travel_m += std::abs(s.base_z_m - r.path_z_m.back());
+      r.time_s.push_back(result.quasi_static ? travel_m : s.time_s);
       r.path_z_m.push_back(s.base_z_m);
       r.force_N.push_back(s.force_apparent_N);
     }
+    for (const afm::SnapEvent& e : result.events) r.snaps_at.push_back(r.time_s[e.row_after]);
+    if (scene.quasi_static) r.step_m = scene.quasi_static->step_m;
   } catch (const InstabilityError& e) {
     r.failure = e.what();
   }
@@ -269,7 +308,11 @@ void score(FidelityRow& row, const Run& ref, const Run& test, double to_referenc
     row.rms_error_rel = row.max_error_rel = kUnknown;
     return;
   }
-  const CurveError e = curve_error(ref.time_s, ref.force_N, scaled(test.time_s, to_reference_time), test.force_N);
+  // Quasi-static: away from the snaps of either curve, by two of the coarser steps.
+  std::vector<double> snaps = ref.snaps_at;
+  snaps.insert(snaps.end(), test.snaps_at.begin(), test.snaps_at.end());
+  const CurveError e = curve_error(ref.time_s, ref.force_N, scaled(test.time_s, to_reference_time), test.force_N, snaps,
+                                   2.0 * std::max(ref.step_m, test.step_m));
   row.rms_error_rel = e.rms_rel;
   row.max_error_rel = e.max_rel;
   row.peak_force_N = e.peak_N;
@@ -333,16 +376,22 @@ void dt_convergence_note(FidelityStudy& study) {
 }  // namespace
 
 CurveError curve_error(const std::vector<double>& ref_axis, const std::vector<double>& ref_force,
-                       const std::vector<double>& axis, const std::vector<double>& force) {
+                       const std::vector<double>& axis, const std::vector<double>& force,
+                       const std::vector<double>& skip_near, double skip_within) {
   CurveError e;
   for (double f : ref_force) e.peak_N = std::max(e.peak_N, std::abs(f));
   double sum = 0.0, worst = 0.0;
+  std::size_t counted = 0;
   for (std::size_t i = 0; i < ref_axis.size(); ++i) {
+    const bool near_snap = std::any_of(skip_near.begin(), skip_near.end(),
+                                       [&](double at) { return std::abs(ref_axis[i] - at) <= skip_within; });
+    if (near_snap) continue;
+    ++counted;
     const double d = std::abs(interpolate(axis, force, ref_axis[i]) - ref_force[i]);
     sum += d * d;
     worst = std::max(worst, d);
   }
-  const double n = static_cast<double>(std::max<std::size_t>(1, ref_axis.size()));
+  const double n = static_cast<double>(std::max<std::size_t>(1, counted));
   e.rms_rel = e.peak_N > 0 ? std::sqrt(sum / n) / e.peak_N : kUnknown;
   e.max_rel = e.peak_N > 0 ? worst / e.peak_N : kUnknown;
   return e;
@@ -357,9 +406,12 @@ FidelityStudy run_fidelity_study(const std::string& scene_path, const FidelityOp
   study.scene_dt_s = b.dt_s;
   study.tolerance = options.tolerance;
   study.timing_tolerance = options.timing_tolerance;
-  const std::vector<std::vector<Variant>> knobs = {dt_variants(b, options), speed_variants(b, options),
+  const std::vector<std::vector<Variant>> knobs = {dt_variants(b, options), speed_variants(b, options, study.notes),
                                                    cutoff_variants(b, options, study.notes),
-                                                   filter_variants(b, options, study.notes)};
+                                                   filter_variants(b, options, study.notes),
+                                                   quasi_static_variants(b, options.step_factors, kStep),
+                                                   quasi_static_variants(b, options.force_tolerance_factors, kForceTolerance),
+                                                   quasi_static_variants(b, options.min_step_factors, kMinStep)};
   std::map<std::string, Run> cache;
   for (const std::vector<Variant>& variants : knobs) {
     if (!sweep(b, options, variants, cache, study)) {
@@ -407,6 +459,9 @@ std::string knob_title(const std::string& knob) {
   if (knob == kSpeed) return "simulated tip speed (factor on the scene's speed; compared at equal tip displacement)";
   if (knob == kCutoff) return "pair-list and Hamaker cut-off gap (multiples of the particle radius R)";
   if (knob == kFilter) return "cantilever filter input sampling (every n steps)";
+  if (knob == kStep) return "quasi-static base step (factor on the scene's step_m and max_step_m)";
+  if (knob == kForceTolerance) return "quasi-static equilibrium tolerance (factor on the scene's force_tolerance_N)";
+  if (knob == kMinStep) return "quasi-static snap location (factor on the scene's min_step_m)";
   return knob;
 }
 
@@ -472,7 +527,7 @@ std::string fidelity_markdown(const FidelityStudy& study) {
        "(`force_apparent_N`) against the knob's reference (its finest setting), on the reference's samples (the other "
        "curve interpolated linearly), as the RMS and the maximum of the difference relative to the reference's peak "
        "|force|. The speed knob compares at equal tip displacement: each curve is put on the time at the reference "
-       "speed, t v / v_ref, where the tip heights coincide; the other knobs compare on time. Wall and CPU time: building "
+       "speed, t v / v_ref, where the tip heights coincide; the other knobs compare on time, except on a quasi-static scene, where every curve is compared on the base travel along its path (it has no time), leaving out the samples within two steps (the coarser step_m of the two curves) of a snap of either curve: a snap is located to within a step, so its force jump moves by up to a step from one setting to the next. Wall and CPU time: building "
        "the experiment and running it, one run per setting (identical settings are run once).\n\n";
   if (!study.complete) o << "**INCOMPLETE: interrupted**\n\n";
   for (const std::string& knob : study_knobs(study)) o << knob_table(study, knob);

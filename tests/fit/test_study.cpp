@@ -251,3 +251,47 @@ TEST_F(Study, PipelinesModeRunsAndWritesItsFiles) {
 }
 
 }  // namespace
+
+// The quasi-static knobs on the jump-to-contact scene (about 0.1 s a run):
+// step_m, force_tolerance_N and min_step_m are swept with their finest
+// setting as the reference, the speed knob is left out with a note, and the
+// curves compare on the base travel: at a quarter of min_step_m the snaps
+// sit within a step of each other, so away from them every setting agrees
+// with the reference to far better than 1 % of the 0.12 nN pull-off.
+TEST(StudyQuasiStatic, TheQuasiStaticKnobsAreSweptOnTheBaseTravel) {
+  fit::FidelityOptions options;
+  options.dt_fractions = {0.5};
+  options.include_scene_dt = false;
+  options.cutoff_multiples = {};
+  options.step_factors = {0.5, 1};
+  options.force_tolerance_factors = {0.5, 1};
+  options.min_step_factors = {0.5, 1};
+  const fit::FidelityStudy study =
+      fit::run_fidelity_study(std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/study_quasi_static/jump_to_contact.json", options);
+  ASSERT_TRUE(study.complete);
+  for (const std::string knob : {"step_factor", "force_tolerance_factor", "min_step_factor"}) {
+    int rows = 0, references = 0;
+    for (const fit::FidelityRow& r : study.rows) {
+      if (r.knob != knob) continue;
+      ++rows;
+      references += r.reference ? 1 : 0;
+      if (r.reference) EXPECT_EQ(r.value, 0.5) << knob;
+      EXPECT_LT(r.rms_error_rel, 0.01) << knob << " " << r.value;
+    }
+    EXPECT_EQ(rows, 2) << knob;
+    EXPECT_EQ(references, 1) << knob;
+  }
+  EXPECT_TRUE(std::any_of(study.notes.begin(), study.notes.end(),
+                          [](const std::string& n) { return n.find("speed_factor: skipped") != std::string::npos; }));
+  EXPECT_NE(fit::recommended(study, "step_factor"), nullptr);
+}
+
+TEST(StudyQuasiStatic, CurveErrorLeavesOutTheSamplesNearASnap) {
+  // A jump at 1.0 in the reference and at 1.1 in the test: wrong by 1 between them.
+  const std::vector<double> axis{0, 0.5, 1.0, 1.05, 1.2, 2};
+  const std::vector<double> ref{0, 0, 1, 1, 1, 1};
+  const fit::CurveError all = fit::curve_error(axis, ref, {0, 1.1, 1.1000001, 2}, {0, 0, 1, 1});
+  EXPECT_NEAR(all.max_rel, 1.0, 0.01);
+  const fit::CurveError away = fit::curve_error(axis, ref, {0, 1.1, 1.1000001, 2}, {0, 0, 1, 1}, {1.0, 1.1}, 0.1);
+  EXPECT_NEAR(away.max_rel, 0.0, 1e-6);
+}

@@ -47,6 +47,11 @@ struct FidelityOptions {
   std::vector<double> speed_factors{1, 2, 4, 8};
   std::vector<double> cutoff_multiples{1.0, 0.5, 0.25, 0.1};
   std::vector<int> filter_every_steps{1, 4, 16, 64};
+  // Quasi-static scenes (which have no speed and no filter): factors on the
+  // scene's protocol.step_m, force_tolerance_N and min_step_m.
+  std::vector<double> step_factors{0.25, 0.5, 1, 2};
+  std::vector<double> force_tolerance_factors{0.1, 0.3, 1, 3};
+  std::vector<double> min_step_factors{0.25, 0.5, 1, 2};
   double tolerance = 0.02;                   // recommendation: max error below this fraction of the peak
   double timing_tolerance = 0.1;             // recommendation: CPU times within this fraction count as equal
   const std::atomic<bool>* stop = nullptr;
@@ -97,14 +102,18 @@ void write_fidelity_report(const std::string& dir, const FidelityStudy& study);
 
 // The RMS and maximum of |test - reference| on the reference's samples
 // (test interpolated, flat beyond its ends), relative to the reference's
-// peak |force|. Axes must be non-decreasing.
+// peak |force|. Axes must be non-decreasing. Reference samples within
+// `skip_within` of an axis position in `skip_near` (the snaps of a
+// quasi-static curve, whose located position moves by up to a step from one
+// setting to the next) are left out.
 struct CurveError {
   double rms_rel = 0.0;
   double max_rel = 0.0;
   double peak_N = 0.0;
 };
 CurveError curve_error(const std::vector<double>& ref_axis, const std::vector<double>& ref_force,
-                       const std::vector<double>& axis, const std::vector<double>& force);
+                       const std::vector<double>& axis, const std::vector<double>& force,
+                       const std::vector<double>& skip_near = {}, double skip_within = 0.0);
 
 // ---- pipelines ----
 
