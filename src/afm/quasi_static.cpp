@@ -227,7 +227,7 @@ class QuasiStaticRun {
       const double kinetic = (k & 63) == 0 ? sim_.kinetic_energy_J() : -1.0;
       if (kinetic < 0.0) continue;
       peak = std::max(peak, kinetic);
-      if (k > 1000 && kinetic < 1e-4 * peak) break;
+      if (k > 1000 && kinetic <= 1e-4 * peak) break;
     }
     return true;
   }
