@@ -6,6 +6,7 @@
 #include <map>
 
 #include "sootfit/afm/experiment.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/fire_relaxation.hpp"
 
 namespace sootfit::afm {
@@ -88,7 +89,7 @@ class QuasiStaticRun {
     const double turn = path_.turnaround_z_m ? *path_.turnaround_z_m : path_.approach_limit_z_m;
     if (!advance_to(turn, true)) return;
     if (path_.trigger_force_N && apparent_N() < *path_.trigger_force_N) {
-      result_.warnings.push_back("the trigger force " + std::to_string(*path_.trigger_force_N) +
+      result_.warnings.push_back("the trigger force " + number_text(*path_.trigger_force_N) +
                                  " N was not reached before the approach limit; retracting from there");
     }
     if (path_.dwell_s > 0.0 && !dwell()) return;
