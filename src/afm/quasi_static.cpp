@@ -217,9 +217,15 @@ class QuasiStaticRun {
     return a;
   }
 
-  // Ordinary dynamics for at most `duration_s`, stopped early once the
-  // kinetic energy has fallen below 1e-4 of its peak. False when stopped.
+  // Ordinary dynamics of the particles for at most `duration_s`, stopped
+  // early once the kinetic energy has fallen below 1e-4 of its peak; the tip
+  // stays where it is meanwhile (TipBody::freeze). False when stopped.
   bool run_dynamics(double duration_s) {
+    struct Frozen {
+      TipBody& tip;
+      explicit Frozen(TipBody& t) : tip(t) { tip.freeze(true); }
+      ~Frozen() { tip.freeze(false); }
+    } frozen(tip_);
     const auto steps = static_cast<std::uint64_t>(std::ceil(duration_s / sim_.dt_s()));
     double peak = 0.0;
     for (std::uint64_t k = 0; k < steps; ++k) {

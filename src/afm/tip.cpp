@@ -173,8 +173,13 @@ void TipBody::hold_base_at(double z_m) {
   apex_.z() = base_z_ + deflection_;
 }
 
+void TipBody::freeze(bool frozen) {
+  frozen_ = frozen;
+  if (frozen) deflection_rate_ = 0.0;
+}
+
 void TipBody::kick(double half_dt) {
-  if (!cantilever_) return;
+  if (!cantilever_ || frozen_) return;
   const CoupledCantilever& c = *cantilever_;
   const double force = force_z_ - c.k_c_N_m * deflection_ - c.gamma_kg_s * deflection_rate_;
   deflection_rate_ += half_dt * force / c.mass_kg;

@@ -72,6 +72,10 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   // way to its spring's rest position, is put there at rest (its one
   // equilibrium). True when it moved; the caller then re-evaluates forces.
   bool settle_if_free(const dem::ParticleState& state);
+  // Holds the tip still on its cantilever (its velocity zero, its kicks
+  // ignored) while `frozen`: a real cantilever is some 1e8 times heavier than
+  // a particle and does not move within the nanoseconds of a snap.
+  void freeze(bool frozen);
 
   // z-force of all particles on the tip at the last evaluation (positive:
   // pushed up, i.e. compression), summed in particle order.
@@ -96,6 +100,7 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   double base_z_;
   double deflection_ = 0.0;       // tip z minus base z (coupled mode)
   double deflection_rate_ = 0.0;
+  bool frozen_ = false;
   Vec3 apex_;
   double force_z_ = 0.0;
   double reach_;                  // beyond this centre distance from the apex nothing interacts
