@@ -53,8 +53,10 @@ std::string snap_kind(const Topology& before, const Topology& after, const Moves
   return out;
 }
 
-// A relaxation that moves some particle farther than this fraction of the
-// radius is a snap even when nothing starts or stops touching.
+// A relaxation that moves some particle (or the tip) farther than this
+// fraction of the radius, and farther than twice the base step (what a
+// particle carried by the tip moves), is a snap even when nothing starts or
+// stops touching.
 constexpr double kJumpFractionOfRadius = 0.25;
 
 class QuasiStaticRun {
@@ -77,6 +79,8 @@ class QuasiStaticRun {
     const std::vector<dem::Vec3> x_start = sim_.state().x;
     const double tip_start = tip_.apex().z();
     const dem::RelaxationResult first = dem::relax(sim_, relax_, options_.stop);
+    work_steps_ += first.steps;
+    result_.steps_done = work_steps_;
     if (first.stopped) return stop();
     topology_ = topology_of(sim_);
     const std::string start_snap = snap_kind(at_start, topology_, moves_since(x_start, tip_start), jump_m());
@@ -93,8 +97,16 @@ class QuasiStaticRun {
                                  " N was not reached before the approach limit; retracting from there");
     }
     if (path_.dwell_s > 0.0 && !dwell()) return;
-    advance_to(path_.final_z_m, false);
+    if (path_.final_z_m < base_z_) {
+      result_.warnings.push_back("the approach turned at base height " + number_text(base_z_) +
+                                 " m, below which the final height " + number_text(path_.final_z_m) +
+                                 " m lies: no retraction");
+    } else {
+      advance_to(path_.final_z_m, false);
+    }
   }
+
+  std::uint64_t work_steps() const { return work_steps_; }
 
  private:
   double apparent_N() const {
@@ -102,7 +114,7 @@ class QuasiStaticRun {
   }
 
   void stop() { result_.complete = false; }
-  double jump_m() const { return kJumpFractionOfRadius * scene_.dem.particles.radius_m; }
+  double jump_m() const { return std::max(kJumpFractionOfRadius * scene_.dem.particles.radius_m, 2.0 * step_now_m_); }
 
   void record(const dem::RelaxationResult& r, int event) {
     CurveSample s{sim_.time_s(), tip_.apex().z(), tip_.base_z_m(), tip_.force_z_N(), apparent_N()};
@@ -110,6 +122,7 @@ class QuasiStaticRun {
     s.relaxed = r.converged;
     s.event = event;
     if (!r.converged) ++result_.unrelaxed_steps;
+    result_.steps_done = work_steps_;
     const std::uint64_t every = scene_.output.trajectory_every_steps;
     if (options_.frame && every > 0 && result_.curve.size() % every == 0) options_.frame(result_.curve.size(), sim_, tip_.apex());
     result_.curve.push_back(s);
@@ -129,6 +142,7 @@ class QuasiStaticRun {
         return false;
       }
       const double step = std::min(h, dir * (target - base_z_));
+      step_now_m_ = step;
       const bool can_refine = step > path_.min_step_m * (1.0 + 1e-9);
       Attempt a = attempt(base_z_ + dir * step, can_refine);
       if (!a.stopped && !a.kind.empty() && !can_refine && path_.snap_dynamics_s > 0.0) {
@@ -137,6 +151,7 @@ class QuasiStaticRun {
         a = attempt(base_z_ + dir * step, false, path_.snap_dynamics_s);
       }
       if (a.stopped) {
+        sim_.restore(a.before);  // the outputs hold the last equilibrium, not half a trial
         stop();
         return false;
       }
@@ -187,6 +202,13 @@ class QuasiStaticRun {
   // the model's ordinary dynamics: the path of a snap.
   Attempt attempt(double z, bool give_up_on_snap, double dynamics_s = 0.0) {
     Attempt a{sim_.checkpoint(), {}, {}, "", 0.0, 0.0, false};
+    const std::uint64_t steps_before = sim_.steps_done();
+    struct Count {  // every step integrated counts, whatever becomes of the trial
+      const dem::Simulation& sim;
+      std::uint64_t before;
+      std::uint64_t& total;
+      ~Count() { total += sim.steps_done() - before; }
+    } count{sim_, steps_before, work_steps_};
     const double force_before = apparent_N();
     const std::vector<dem::Vec3> x_before = sim_.state().x;
     const double tip_z_before = tip_.apex().z();
@@ -274,24 +296,17 @@ class QuasiStaticRun {
     record(a.relaxation, event);
   }
 
-  // Ordinary dynamics with the base held for dwell_s, then relaxed again.
+  // Ordinary dynamics with the base held for dwell_s (the tip held still, as
+  // in a snap), then relaxed again: the same base height taken as a step of
+  // zero. False when stopped.
   bool dwell() {
-    const auto steps = static_cast<std::uint64_t>(std::ceil(path_.dwell_s / sim_.dt_s()));
-    for (std::uint64_t k = 0; k < steps; ++k) {
-      if (options_.stop && options_.stop->load(std::memory_order_relaxed)) {
-        stop();
-        return false;
-      }
-      sim_.step();
-    }
-    const double before = apparent_N();
-    Attempt a{sim_.checkpoint(), dem::relax(sim_, relax_, options_.stop), topology_of(sim_), "", 0.0, 0.0, false};
-    if (a.relaxation.stopped) {
+    step_now_m_ = 0.0;
+    Attempt a = attempt(base_z_, false, path_.dwell_s);
+    if (a.stopped) {
+      sim_.restore(a.before);
       stop();
       return false;
     }
-    a.kind = snap_kind(topology_, a.topology, Moves{}, jump_m());
-    a.force_change_N = apparent_N() - before;
     accept(a, 0.0);
     return true;
   }
@@ -302,7 +317,7 @@ class QuasiStaticRun {
     if (std::chrono::duration<double>(now - last_report_).count() < options_.progress_every_s) return;
     last_report_ = now;
     QuasiStaticProgress p{travelled_m_, travel_total_m_, result_.curve.size(), result_.events.size(),
-                          sim_.steps_done(), std::chrono::duration<double>(now - start_).count()};
+                          work_steps_, std::chrono::duration<double>(now - start_).count()};
     options_.quasi_static_progress(p);
   }
 
@@ -315,6 +330,8 @@ class QuasiStaticRun {
   dem::RelaxationParams relax_;
   Topology topology_;
   double base_z_ = 0.0;
+  double step_now_m_ = 0.0;        // the step being tried
+  std::uint64_t work_steps_ = 0;   // every step integrated, those of discarded trials too
   double travelled_m_ = 0.0;
   double travel_total_m_ = 0.0;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
@@ -327,8 +344,9 @@ ExperimentResult Experiment::run_quasi_static(const RunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   ExperimentResult result;
   result.quasi_static = true;
-  QuasiStaticRun(scene_, *sim_, *tip_, options, result).run();
-  result.steps_done = sim_->steps_done();
+  QuasiStaticRun run(scene_, *sim_, *tip_, options, result);
+  run.run();
+  result.steps_done = run.work_steps();  // discarded trials and snap dynamics included
   result.breaks = sim_->breaks();
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -36,6 +36,11 @@ int run_synth(const SynthOptions& o) {
   if (!scene.tip) throw InputError(o.scene, "tip", "a synthetic force curve needs a scene with a tip and a protocol");
   afm::Experiment experiment(scene);
   const afm::ExperimentResult result = experiment.run();
+  for (const std::string& w : result.warnings) std::cerr << "warning: " << o.scene << ": " << w << "\n";
+  if (result.unrelaxed_steps > 0) {
+    std::cerr << "warning: " << o.scene << ": " << result.unrelaxed_steps
+              << " rows are not equilibria (their relaxation ran out of protocol.max_relax_steps)\n";
+  }
   Random rng(o.seed);
   const double z0 = result.curve.front().base_z_m;
   write_file_atomic(o.out, [&](std::ostream& out) {

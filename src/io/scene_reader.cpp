@@ -190,8 +190,9 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
   } else {
     q.trigger_force_N = p.number("trigger_force_N", Range::positive());
   }
-  q.approach_limit_z_m = probe_top - p.number_or("approach_limit_m", 1e-5, Range::positive());
-  q.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
+  // Only a trigger needs a limit; with an indentation the key stays unknown.
+  if (q.trigger_force_N) q.approach_limit_z_m = probe_top - p.number_or("approach_limit_m", 1e-5, Range::positive());
+  q.dwell_s = p.number_or("dwell_s", 0.0, Range{0.0, 1e-6, false, false});
   const double turn = q.turnaround_z_m ? *q.turnaround_z_m : q.approach_limit_z_m;
   q.final_z_m = p.number_or("final_height_m", z0, Range::any());
   if (q.final_z_m < turn) throw p.error("final_height_m", "must lie above the turnaround height");
@@ -372,7 +373,9 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   }
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
   const double dt = dem::time_step_of(scene.dem);
-  if (time.has("steps") && time.has("duration_s")) throw time.error("steps", "give either steps or duration_s, not both");
+  if (!scene.quasi_static && time.has("steps") && time.has("duration_s")) {
+    throw time.error("steps", "give either steps or duration_s, not both");
+  }
   if (scene.quasi_static) {
     // The path sets the run: steps and duration_s stay unknown keys here.
   } else if (time.has("steps")) {

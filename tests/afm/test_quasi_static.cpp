@@ -177,6 +177,16 @@ TEST(QuasiStaticInput, StepsAndToleranceMustBePositiveAndOrdered) {
   EXPECT_NE(error_of({"protocol.force_tolerance_N=0"}).find("protocol.force_tolerance_N"), std::string::npos);
 }
 
+TEST(QuasiStaticInput, KeysThatDoNotApplyAreUnknownAndTheDwellIsBounded) {
+  // The approach limit belongs to a trigger; steps and duration to the dynamic protocols.
+  EXPECT_NE(error_of({"protocol.approach_limit_m=1e-6"}).find("unknown key"), std::string::npos)
+      << error_of({"protocol.approach_limit_m=1e-6"});
+  const std::string both = error_of({"time.steps=10", "time.duration_s=1e-9"});
+  EXPECT_NE(both.find("unknown key"), std::string::npos) << both;
+  // A dwell of ordinary dynamics beyond 1 us (2e7 steps here) is refused.
+  EXPECT_NE(error_of({"protocol.dwell_s=1e-3"}).find("protocol.dwell_s"), std::string::npos);
+}
+
 TEST(QuasiStaticInput, ExactlyOneTurnaround) {
   EXPECT_NE(error_of({"protocol.trigger_force_N=1e-10"}).find("exactly one of indentation_m and trigger_force_N"),
             std::string::npos);
