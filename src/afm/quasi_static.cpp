@@ -84,7 +84,11 @@ class QuasiStaticRun {
     if (first.stopped) return stop();
     topology_ = topology_of(sim_);
     const std::string start_snap = snap_kind(at_start, topology_, moves_since(x_start, tip_start), jump_m());
-    if (!start_snap.empty()) {
+    // Particles placed exactly touching the substrate or each other settle into
+    // contact: only what the tip or a neck does at the start is worth a warning.
+    const bool tip_or_neck = start_snap.find("tip") != std::string::npos ||
+                             start_snap.find("neck") != std::string::npos || start_snap.find("jump") != std::string::npos;
+    if (tip_or_neck) {
       result_.warnings.push_back("the start state is not an equilibrium: it snapped (" + start_snap +
                                  ") in the first relaxation, before the curve's first row; start the tip farther "
                                  "away (protocol.start_gap_m) to see that snap in the curve");
