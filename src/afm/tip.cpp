@@ -63,6 +63,19 @@ SurfacePoint closest_surface_point(const TipGeometry& tip, const Vec3& apex, con
   return {(x - nearest) / dist, dist};
 }
 
+bool inside_tip(const TipGeometry& tip, const Vec3& apex, const Vec3& x) {
+  if (tip.shape == TipShape::Sphere) return (x - (apex + Vec3(0, 0, tip.radius_m))).norm() < tip.radius_m;
+  // The tetrahedron apex, b0, b1, b2: x is inside when it lies on the centroid's side of all four faces.
+  const std::array<Vec3, 4> v{apex, apex + tip.base_m[0], apex + tip.base_m[1], apex + tip.base_m[2]};
+  const Vec3 centroid = 0.25 * (v[0] + v[1] + v[2] + v[3]);
+  for (int f = 0; f < 4; ++f) {
+    const Vec3& a = v[(f + 1) % 4];
+    const Vec3 normal = (v[(f + 2) % 4] - a).cross(v[(f + 3) % 4] - a);
+    if (normal.dot(x - a) * normal.dot(centroid - a) <= 0.0) return false;
+  }
+  return true;
+}
+
 TipBody::TipBody(const TipParams& params, const Protocol& protocol, double x_m, double y_m,
                  std::optional<CoupledCantilever> cantilever, std::size_t n_particles, double radius_m)
     : params_(params),
@@ -155,9 +168,10 @@ bool TipBody::acts_on_any(const dem::ParticleState& s, const Vec3& apex) const {
 
 bool TipBody::settle_if_free(const dem::ParticleState& s) {
   if (!cantilever_ || force_z_ != 0.0 || deflection_ == 0.0) return false;
-  constexpr int kChecks = 16;  // points along the way, the rest position included
-  for (int k = 1; k <= kChecks; ++k) {
-    const Vec3 apex(apex_.x(), apex_.y(), base_z_ + deflection_ * (1.0 - static_cast<double>(k) / kChecks));
+  // Points along the way at most R apart (so no particle slips between two), the rest position included.
+  const int checks = static_cast<int>(std::min(1e6, std::ceil(std::abs(deflection_) / radius_))) + 1;
+  for (int k = 1; k <= checks; ++k) {
+    const Vec3 apex(apex_.x(), apex_.y(), base_z_ + deflection_ * (1.0 - static_cast<double>(k) / checks));
     if (acts_on_any(s, apex)) return false;
   }
   deflection_ = 0.0;

@@ -219,6 +219,10 @@ void check_tip_outside(const afm::Scene& scene, const JsonObject& protocol) {
   const Vec3 apex(probe.x() + scene.tip_offset_x_m, probe.y() + scene.tip_offset_y_m, scene.quasi_static->start_z_m);
   for (std::size_t i = 0; i < x.size(); ++i) {
     const double gap = afm::closest_surface_point(scene.tip->geometry, apex, x[i]).distance - R;
+    if (afm::inside_tip(scene.tip->geometry, apex, x[i])) {
+      throw protocol.error("start_gap_m", "the tip starts inside the aggregate: particle " + std::to_string(i) +
+                                              " lies inside the tip; expected a start height above every particle");
+    }
     if (gap < 0.0) {
       throw protocol.error("start_gap_m", "the tip starts inside the aggregate: particle " + std::to_string(i) +
                                               " overlaps it by " + number_text(-gap) +

@@ -198,6 +198,28 @@ TEST(QuasiStaticInput, ATipStartingInsideTheAggregateNamesTheParticle) {
   EXPECT_NE(e.find("start_gap_m"), std::string::npos) << e;
 }
 
+// A particle deep inside the pyramid is farther than R from each face, yet inside.
+TEST(QuasiStaticInput, APyramidTipAroundAParticleIsRefused) {
+  const afm::TipGeometry pyramid = afm::TipGeometry::published_pyramid(R);
+  const dem::Vec3 apex(0, 0, 0);
+  EXPECT_TRUE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, 4 * R)));    // on the axis, 4R above the apex
+  EXPECT_FALSE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, -2 * R)));  // below the apex
+  EXPECT_FALSE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, 6 * R)));   // above the base
+  const std::string path = kStudy + "jump_to_contact.json";
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  nlohmann::json doc = nlohmann::json::parse(text);
+  doc["tip"] = {{"shape", "pyramid"}, {"scale_m", R}};
+  doc["protocol"]["start_gap_m"] = -4 * R;  // the apex 3R below the particle's centre
+  doc["protocol"]["indentation_m"] = 5 * R;
+  try {
+    io::read_scene_json(doc, path, text);
+    ADD_FAILURE() << "accepted a tip around a particle";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 0 lies inside the tip"), std::string::npos) << e.what();
+  }
+}
+
 TEST(QuasiStaticInput, TheFilterModeHasNoTimeAxis) {
   const std::string e = error_of({"cantilever.mode=filter", "cantilever.f0_Hz=7e7"});
   EXPECT_NE(e.find("cantilever.mode"), std::string::npos) << e;

@@ -36,6 +36,8 @@ struct SurfacePoint {
   double distance;
 };
 SurfacePoint closest_surface_point(const TipGeometry& tip, const Vec3& apex, const Vec3& x);
+// Whether x lies inside the tip's body (the sphere, or the pyramid closed by its base).
+bool inside_tip(const TipGeometry& tip, const Vec3& apex, const Vec3& x);
 Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 // The cantilever spring of the coupled mode.
