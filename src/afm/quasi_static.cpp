@@ -16,15 +16,15 @@ namespace {
 // What touches what, and how many necks broke so far: a snap changes it.
 struct Topology {
   std::size_t breaks = 0;
-  std::map<std::string, std::size_t> touching;  // "tip", "substrate", "pair"
+  std::map<std::string, std::vector<std::size_t>> touching;  // "tip", "substrate", "pair": who touches, ascending
 };
 
 Topology topology_of(const dem::Simulation& sim) {
   Topology t;
   t.breaks = sim.breaks().size();
-  for (const auto& [name, count] : sim.touching()) {
+  for (const auto& [name, who] : sim.touching()) {
     const std::string label = name == "tip" || name == "substrate" ? name : "pair";
-    if (name != "air_drag") t.touching[label] += count;
+    if (name != "air_drag") t.touching[label] = who;
   }
   return t;
 }
@@ -39,11 +39,13 @@ struct Moves {
 std::string snap_kind(const Topology& before, const Topology& after, const Moves& moves, double jump_m) {
   std::vector<std::string> kinds;
   if (after.breaks > before.breaks) kinds.push_back("neck_rupture");
-  for (const auto& [label, count] : after.touching) {
+  static const std::vector<std::size_t> none;
+  for (const auto& [label, now] : after.touching) {
     const auto was = before.touching.find(label);
-    const std::size_t old = was == before.touching.end() ? 0 : was->second;
-    if (count > old) kinds.push_back(label + "_contact");
-    if (count < old) kinds.push_back(label + "_release");
+    const std::vector<std::size_t>& old = was == before.touching.end() ? none : was->second;
+    // Which ones, not how many: one contact opening while another closes is a snap too.
+    if (!std::includes(old.begin(), old.end(), now.begin(), now.end())) kinds.push_back(label + "_contact");
+    if (!std::includes(now.begin(), now.end(), old.begin(), old.end())) kinds.push_back(label + "_release");
   }
   if (moves.tip_dz_m > jump_m) kinds.push_back("tip_jump_off");
   if (moves.tip_dz_m < -jump_m) kinds.push_back("tip_jump_in");
@@ -257,8 +259,8 @@ class QuasiStaticRun {
     for (std::uint64_t k = 0; k < steps; ++k) {
       if ((k & 255) == 0 && options_.stop && options_.stop->load(std::memory_order_relaxed)) return false;
       sim_.step();
-      const double kinetic = (k & 63) == 0 ? sim_.kinetic_energy_J() : -1.0;
-      if (kinetic < 0.0) continue;
+      if ((k & 63) != 0) continue;
+      const double kinetic = sim_.kinetic_energy_J();
       peak = std::max(peak, kinetic);
       if (k > 1000 && kinetic <= 1e-4 * peak) break;
     }

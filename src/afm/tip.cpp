@@ -140,14 +140,14 @@ double TipBody::potential_energy(const dem::ParticleState& s) const {
   return e;
 }
 
-std::size_t TipBody::touching(const dem::ParticleState& s) const {
-  std::size_t n = 0;
+std::vector<std::size_t> TipBody::touching(const dem::ParticleState& s) const {
+  std::vector<std::size_t> out;
   const double reach2 = reach_ * reach_;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if ((s.x[i] - apex_).squaredNorm() > reach2) continue;
-    if (closest_surface_point(params_.geometry, apex_, s.x[i]).distance < radius_) ++n;
+    if (closest_surface_point(params_.geometry, apex_, s.x[i]).distance < radius_) out.push_back(i);
   }
-  return n;
+  return out;
 }
 
 std::optional<dem::FreeCoordinate> TipBody::free_coordinate() {

@@ -1,5 +1,7 @@
 #include "sootfit/dem/pair_forces.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 namespace sootfit::dem {
@@ -75,11 +77,16 @@ double PairForces::potential_energy(const ParticleState& s) const {
   return e;
 }
 
-std::size_t PairForces::touching(const ParticleState& s) const {
-  std::size_t n = 0;
+std::vector<std::size_t> PairForces::touching(const ParticleState& s) const {
+  std::vector<std::size_t> out;
   const double touch2 = 4.0 * radius_ * radius_;
-  for (const PairEntry& p : pairs_->entries()) n += !p.bonded && (s.x[p.i] - s.x[p.j]).squaredNorm() < touch2 ? 1 : 0;
-  return n;
+  for (const PairEntry& p : pairs_->entries()) {
+    if (!p.bonded && (s.x[p.i] - s.x[p.j]).squaredNorm() < touch2) {
+      out.push_back(static_cast<std::size_t>(p.i) * s.size() + static_cast<std::size_t>(p.j));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 }  // namespace sootfit::dem

@@ -155,8 +155,8 @@ std::vector<FreeCoordinate> Simulation::free_coordinates() {
   return out;
 }
 
-std::vector<std::pair<std::string, std::size_t>> Simulation::touching() const {
-  std::vector<std::pair<std::string, std::size_t>> out;
+std::vector<std::pair<std::string, std::vector<std::size_t>>> Simulation::touching() const {
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> out;
   for (const auto& it : interactions_) out.emplace_back(it->name(), it->touching(state_));
   return out;
 }

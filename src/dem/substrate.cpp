@@ -44,10 +44,12 @@ double SubstrateForces::potential_energy(const ParticleState& s) const {
   return e;
 }
 
-std::size_t SubstrateForces::touching(const ParticleState& s) const {
-  std::size_t n = 0;
-  for (const Vec3& x : s.x) n += x.z() - params_.z_m < radius_ ? 1 : 0;
-  return n;
+std::vector<std::size_t> SubstrateForces::touching(const ParticleState& s) const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.x[i].z() - params_.z_m < radius_) out.push_back(i);
+  }
+  return out;
 }
 
 }  // namespace sootfit::dem

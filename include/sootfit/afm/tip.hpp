@@ -63,7 +63,7 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   std::string name() const override { return "tip"; }
   void kick(double half_dt_s) override;
   void drift(double t_next_s, double dt_s) override;
-  std::size_t touching(const dem::ParticleState& state) const override;
+  std::vector<std::size_t> touching(const dem::ParticleState& state) const override;
   std::optional<dem::FreeCoordinate> free_coordinate() override;
 
   // Holds the base (coupled mode) or the tip (rigid) at z_m from now on; on

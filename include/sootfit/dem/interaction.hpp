@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sootfit/dem/particles.hpp"
 
@@ -32,9 +33,10 @@ class Interaction {
   // positions move to time t_next_s. Particle-only interactions ignore them.
   virtual void kick(double /*half_dt_s*/) {}
   virtual void drift(double /*t_next_s*/, double /*dt_s*/) {}
-  // How many particles (or pairs) touch the surfaces of this interaction at
-  // the given state; the quasi-static protocol tells snaps by changes in it.
-  virtual std::size_t touching(const ParticleState& /*state*/) const { return 0; }
+  // Which particles (or pairs, as i N + j) touch the surfaces of this
+  // interaction at the given state, ascending; the quasi-static protocol tells
+  // snaps by changes in it.
+  virtual std::vector<std::size_t> touching(const ParticleState& /*state*/) const { return {}; }
   // That body's free coordinate, if it has one.
   virtual std::optional<FreeCoordinate> free_coordinate() { return std::nullopt; }
 

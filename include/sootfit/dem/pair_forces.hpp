@@ -18,7 +18,7 @@ class PairForces final : public CopyableInteraction<PairForces> {
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override;
   // Pairs in frictional contact (touching and not joined by a neck).
-  std::size_t touching(const ParticleState& state) const override;
+  std::vector<std::size_t> touching(const ParticleState& state) const override;
 
  private:
   template <bool kContact, class M, bool kHamaker>

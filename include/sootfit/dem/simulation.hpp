@@ -38,9 +38,9 @@ class Simulation {
   void refresh_forces() { compute_forces(0.0); }
   // The free coordinates of the bodies the interactions own (the coupled tip).
   std::vector<FreeCoordinate> free_coordinates();
-  // Per interaction, its name and how many particles (or pairs) touch its
+  // Per interaction, its name and which particles (or pairs) touch its
   // surfaces now (Interaction::touching).
-  std::vector<std::pair<std::string, std::size_t>> touching() const;
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> touching() const;
 
   // The whole dynamic state (particles, contact and neck histories, the
   // bodies of the interactions, time and breaks), to go back to.

@@ -23,7 +23,7 @@ class SubstrateForces final : public CopyableInteraction<SubstrateForces> {
   void add_forces(ParticleState& state, double hist_dt) override;
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override { return "substrate"; }
-  std::size_t touching(const ParticleState& state) const override;
+  std::vector<std::size_t> touching(const ParticleState& state) const override;
   // Total force the particles exert on the substrate at the last evaluation.
   const Vec3& force_on_substrate() const { return reaction_; }
 
