@@ -33,6 +33,7 @@ Topology topology_of(const dem::Simulation& sim) {
 struct Moves {
   bool particle_jumped = false;
   double tip_dz_m = 0.0;
+  bool any_jump(double jump_m) const { return particle_jumped || std::abs(tip_dz_m) > jump_m; }
 };
 
 // The kinds of snap between two topologies, '+'-joined ("" when none).
@@ -232,8 +233,7 @@ class QuasiStaticRun {
     params.abandon = [&]() {
       report_progress();
       if (!give_up_on_snap) return false;
-      const Moves m = moves();
-      return sim_.breaks().size() > breaks_before || m.particle_jumped || std::abs(m.tip_dz_m) > jump_m();
+      return sim_.breaks().size() > breaks_before || moves().any_jump(jump_m());
     };
     a.relaxation = dem::relax(sim_, params, options_.stop);
     a.stopped = a.relaxation.stopped;

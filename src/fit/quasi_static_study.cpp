@@ -223,33 +223,28 @@ struct Outcome {
 };
 
 Outcome run_scene(const afm::Scene& scene, const std::string& label, const QuasiStaticStudyOptions& o) {
-  Outcome out;
-  out.info.label = label;
-  const auto start = Clock::now();
-  const double cpu_start = process_cpu_seconds();
-  try {
-    afm::Experiment experiment(scene);
-    afm::RunOptions options;
-    options.stop = o.stop;
-    options.progress_every_s = 10.0;
-    if (o.log) {
-      options.progress = [&](std::uint64_t step, std::uint64_t total, double, double wall) {
-        o.log("  " + label + ": step " + std::to_string(step) + " of " + std::to_string(total) + ", " + num(wall, 3) + " s");
-      };
-      options.quasi_static_progress = [&](const afm::QuasiStaticProgress& p) {
-        o.log("  " + label + ": " + num(p.travelled_m) + " of " + num(p.planned_m) + " m, " + std::to_string(p.equilibria) +
-              " equilibria, " + std::to_string(p.snaps) + " snaps, " + num(p.wall_s, 3) + " s");
-      };
-    }
-    out.result = experiment.run(options);
-    out.info.steps = out.result.steps_done;
-    out.info.rows = out.result.curve.size();
-    out.info.unrelaxed = out.result.unrelaxed_steps;
-  } catch (const InstabilityError& e) {
-    out.info.failure = e.what();
+  afm::RunOptions options;
+  options.stop = o.stop;
+  options.progress_every_s = 10.0;
+  if (o.log) {
+    options.progress = [&](std::uint64_t step, std::uint64_t total, double, double wall) {
+      o.log("  " + label + ": step " + std::to_string(step) + " of " + std::to_string(total) + ", " + num(wall, 3) + " s");
+    };
+    options.quasi_static_progress = [&](const afm::QuasiStaticProgress& p) {
+      o.log("  " + label + ": " + num(p.travelled_m) + " of " + num(p.planned_m) + " m, " + std::to_string(p.equilibria) +
+            " equilibria, " + std::to_string(p.snaps) + " snaps, " + num(p.wall_s, 3) + " s");
+    };
   }
-  out.info.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  out.info.cpu_seconds = process_cpu_seconds() - cpu_start;
+  TimedRun t = timed_run(scene, options);
+  Outcome out;
+  out.result = std::move(t.result);
+  out.info.label = label;
+  out.info.failure = t.failure;
+  out.info.wall_seconds = t.wall_seconds;
+  out.info.cpu_seconds = t.cpu_seconds;
+  out.info.steps = out.result.steps_done;
+  out.info.rows = out.result.curve.size();
+  out.info.unrelaxed = out.result.unrelaxed_steps;
   return out;
 }
 

@@ -31,7 +31,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 constexpr const char* kDt = "dt_fraction";
 constexpr const char* kSpeed = "speed_factor";
@@ -250,36 +249,30 @@ struct Run {
   std::string failure;
 };
 
-double cpu_now() { return process_cpu_seconds(); }
-
 // One forward run; the times cover building the experiment and running it.
 Run run_document(const Base& b, const json& doc, const FidelityOptions& o) {
-  Run r;
   const afm::Scene scene = io::read_scene_json(doc, b.path, b.text, b.set_keys);
-  const auto start = Clock::now();
-  const double cpu_start = cpu_now();
-  try {
-    afm::Experiment experiment(scene);
-    afm::RunOptions options;
-    options.stop = o.stop;
-    if (o.progress) options.progress = o.progress;
-    const afm::ExperimentResult result = experiment.run(options);
-    r.steps = result.steps_done;
-    r.complete = result.complete;
-    double travel_m = 0.0;  // a quasi-static curve's axis: the base travel along the path
-    for (const afm::CurveSample& s : result.curve) {
-      if (result.quasi_static && !r.path_z_m.empty()) travel_m += std::abs(s.base_z_m - r.path_z_m.back());
-      r.time_s.push_back(result.quasi_static ? travel_m : s.time_s);
-      r.path_z_m.push_back(s.base_z_m);
-      r.force_N.push_back(s.force_apparent_N);
-    }
-    for (const afm::SnapEvent& e : result.events) r.snaps_at.push_back(r.time_s[e.row_after]);
-    if (scene.quasi_static) r.step_m = scene.quasi_static->step_m;
-  } catch (const InstabilityError& e) {
-    r.failure = e.what();
+  afm::RunOptions options;
+  options.stop = o.stop;
+  if (o.progress) options.progress = o.progress;
+  const TimedRun t = timed_run(scene, options);
+  Run r;
+  r.failure = t.failure;
+  r.wall_seconds = t.wall_seconds;
+  r.cpu_seconds = t.cpu_seconds;
+  if (!t.failure.empty()) return r;
+  const afm::ExperimentResult& result = t.result;
+  r.steps = result.steps_done;
+  r.complete = result.complete;
+  double travel_m = 0.0;  // a quasi-static curve's axis: the base travel along the path
+  for (const afm::CurveSample& s : result.curve) {
+    if (result.quasi_static && !r.path_z_m.empty()) travel_m += std::abs(s.base_z_m - r.path_z_m.back());
+    r.time_s.push_back(result.quasi_static ? travel_m : s.time_s);
+    r.path_z_m.push_back(s.base_z_m);
+    r.force_N.push_back(s.force_apparent_N);
   }
-  r.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  r.cpu_seconds = cpu_now() - cpu_start;
+  for (const afm::SnapEvent& e : result.events) r.snaps_at.push_back(r.time_s[e.row_after]);
+  if (scene.quasi_static) r.step_m = scene.quasi_static->step_m;
   return r;
 }
 

@@ -3,13 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <iterator>
 #include <optional>
 
 #include "sootfit/afm/experiment.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/dem/hamaker.hpp"
+#include "sootfit/fit/study_support.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
 using namespace sootfit;
@@ -205,15 +204,13 @@ TEST(QuasiStaticInput, APyramidTipAroundAParticleIsRefused) {
   EXPECT_TRUE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, 4 * R)));    // on the axis, 4R above the apex
   EXPECT_FALSE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, -2 * R)));  // below the apex
   EXPECT_FALSE(afm::inside_tip(pyramid, apex, dem::Vec3(0, 0, 6 * R)));   // above the base
-  const std::string path = kStudy + "jump_to_contact.json";
-  std::ifstream in(path);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  nlohmann::json doc = nlohmann::json::parse(text);
+  fit::SceneDocument file = fit::read_scene_document(kStudy + "jump_to_contact.json");
+  nlohmann::json& doc = file.doc;
   doc["tip"] = {{"shape", "pyramid"}, {"scale_m", R}};
   doc["protocol"]["start_gap_m"] = -4 * R;  // the apex 3R below the particle's centre
   doc["protocol"]["indentation_m"] = 5 * R;
   try {
-    io::read_scene_json(doc, path, text);
+    io::read_scene_json(doc, file.path, file.text);
     ADD_FAILURE() << "accepted a tip around a particle";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("particle 0 lies inside the tip"), std::string::npos) << e.what();
@@ -228,13 +225,11 @@ TEST(QuasiStaticInput, TheFilterModeHasNoTimeAxis) {
 // With a trigger force the approach turns at the first equilibrium at or
 // above it.
 TEST(QuasiStatic, TriggerForceTurnsTheApproach) {
-  const std::string path = kStudy + "jump_to_contact.json";
-  std::ifstream in(path);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  nlohmann::json doc = nlohmann::json::parse(text);
+  fit::SceneDocument file = fit::read_scene_document(kStudy + "jump_to_contact.json");
+  nlohmann::json& doc = file.doc;
   doc["protocol"].erase("indentation_m");
   doc["protocol"]["trigger_force_N"] = 5e-12;
-  const afm::Scene scene = io::read_scene_json(doc, path, text);
+  const afm::Scene scene = io::read_scene_json(doc, file.path, file.text);
   const afm::ExperimentResult r = run(scene);
   double most = -1;
   for (const afm::CurveSample& s : r.curve) most = std::max(most, s.force_apparent_N);

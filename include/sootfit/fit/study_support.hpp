@@ -1,9 +1,10 @@
 #pragma once
 // Small helpers shared by the studies (`sootfit study ...`): number text for
-// the reports, the process's CPU time, and a scene file read as a JSON
-// document that a study edits before io::read_scene_json.
+// the reports, the process's CPU time, one timed forward run, and a scene
+// file read as a JSON document that a study edits before io::read_scene_json.
 #include <time.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -12,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sootfit/afm/experiment.hpp"
 #include "sootfit/core/errors.hpp"
 
 namespace sootfit::fit {
@@ -33,6 +35,30 @@ inline double process_cpu_seconds() {
   timespec t{};
   ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// One forward run, timed from building the experiment to its end (wall and
+// CPU time); a run that goes unstable is kept as its message.
+struct TimedRun {
+  afm::ExperimentResult result;
+  std::string failure;  // empty unless the run went unstable
+  double wall_seconds = 0.0;
+  double cpu_seconds = 0.0;
+};
+
+inline TimedRun timed_run(const afm::Scene& scene, const afm::RunOptions& options) {
+  TimedRun r;
+  const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = process_cpu_seconds();
+  try {
+    afm::Experiment experiment(scene);
+    r.result = experiment.run(options);
+  } catch (const InstabilityError& e) {
+    r.failure = e.what();
+  }
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.cpu_seconds = process_cpu_seconds() - cpu_start;
+  return r;
 }
 
 // A scene file's text and its parsed document.
