@@ -12,23 +12,43 @@ namespace sootfit::fit {
 namespace {
 
 // Shares forward runs between the residual blocks: Ceres evaluates every
-// block at the same point, and one batch of runs serves all of them.
+// block at the same point, and one batch of runs serves all of them. Ceres
+// sees only the free parameters x; the held ones keep their values in `base`.
 class Bridge {
  public:
-  Bridge(Objective& objective, double step) : objective_(objective), step_(step) {}
+  Bridge(Objective& objective, double step, const Eigen::VectorXd& base, const std::vector<bool>& held)
+      : objective_(objective), step_(step), base_(base), held_(held) {
+    for (Eigen::Index k = 0; k < base.size(); ++k) {
+      if (!is_held(k)) free_.push_back(k);
+    }
+  }
 
-  const Eigen::VectorXd& residuals(const Eigen::VectorXd& u) {
-    if (!(has_r_ && u == r_at_)) {
-      r_ = objective_.evaluate(u).residuals;
-      r_at_ = u;
+  Eigen::Index free_count() const { return static_cast<Eigen::Index>(free_.size()); }
+  Eigen::VectorXd free_part(const Eigen::VectorXd& u) const {
+    Eigen::VectorXd x(free_count());
+    for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = u[free_[static_cast<std::size_t>(i)]];
+    return x;
+  }
+  Eigen::VectorXd full(const Eigen::VectorXd& x) const {
+    Eigen::VectorXd u = base_;
+    for (Eigen::Index i = 0; i < x.size(); ++i) u[free_[static_cast<std::size_t>(i)]] = x[i];
+    return u;
+  }
+
+  const Eigen::VectorXd& residuals(const Eigen::VectorXd& x) {
+    if (!(has_r_ && x == r_at_)) {
+      r_ = objective_.evaluate(full(x)).residuals;
+      r_at_ = x;
       has_r_ = true;
     }
     return r_;
   }
-  const Eigen::MatrixXd& jacobian(const Eigen::VectorXd& u) {
-    if (!(has_j_ && u == j_at_)) {
-      j_ = objective_.jacobian(u, step_);
-      j_at_ = u;
+  const Eigen::MatrixXd& jacobian(const Eigen::VectorXd& x) {
+    if (!(has_j_ && x == j_at_)) {
+      const Eigen::MatrixXd J = objective_.jacobian(full(x), step_, held_);
+      j_.resize(J.rows(), free_count());
+      for (Eigen::Index i = 0; i < j_.cols(); ++i) j_.col(i) = J.col(free_[static_cast<std::size_t>(i)]);
+      j_at_ = x;
       has_j_ = true;
     }
     return j_;
@@ -36,8 +56,13 @@ class Bridge {
   Objective& objective() { return objective_; }
 
  private:
+  bool is_held(Eigen::Index k) const { return static_cast<std::size_t>(k) < held_.size() && held_[static_cast<std::size_t>(k)]; }
+
   Objective& objective_;
   double step_;
+  Eigen::VectorXd base_;
+  std::vector<bool> held_;
+  std::vector<Eigen::Index> free_;
   Eigen::VectorXd r_at_, j_at_, r_;
   Eigen::MatrixXd j_;
   bool has_r_ = false, has_j_ = false;
@@ -109,23 +134,24 @@ double robust_loss(const std::string& loss, double a, double s) {
 }
 
 StageResult run_ceres_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
-                            const Eigen::VectorXd& start) {
+                            const Eigen::VectorXd& start, const std::vector<bool>& held) {
   StageResult result;
   result.method = "ceres";
   const long evaluations_before = objective.evaluations();
-  const int n = static_cast<int>(start.size());
   const ParameterSet& params = objective.model().parameters();
   const Eigen::VectorXd lo = params.lower_scaled(), hi = params.upper_scaled();
-  Eigen::VectorXd u = start.cwiseMax(lo).cwiseMin(hi);
 
-  Bridge bridge(objective, stage.relative_step);
+  Bridge bridge(objective, stage.relative_step, start.cwiseMax(lo).cwiseMin(hi), held);
+  const int n = static_cast<int>(bridge.free_count());
+  Eigen::VectorXd x = bridge.free_part(start.cwiseMax(lo).cwiseMin(hi));
+  const Eigen::VectorXd x_lo = bridge.free_part(lo), x_hi = bridge.free_part(hi);
   ceres::Problem problem;
   for (std::size_t k = 0; k < objective.model().curves(); ++k) {
-    problem.AddResidualBlock(new CurveCost(bridge, k, n), make_loss(residual), u.data());
+    problem.AddResidualBlock(new CurveCost(bridge, k, n), make_loss(residual), x.data());
   }
   for (int k = 0; k < n; ++k) {
-    problem.SetParameterLowerBound(u.data(), k, lo[k]);
-    problem.SetParameterUpperBound(u.data(), k, hi[k]);
+    problem.SetParameterLowerBound(x.data(), k, x_lo[k]);
+    problem.SetParameterUpperBound(x.data(), k, x_hi[k]);
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -142,6 +168,7 @@ StageResult run_ceres_stage(Objective& objective, const StageSpec& stage, const 
   ceres::Solve(options, &problem, &summary);
 
   result.best_scaled = objective.best().scaled;
+  result.local_best_scaled = objective.best_since(evaluations_before).scaled;
   result.evaluations = objective.evaluations() - evaluations_before;
   if (result.interrupted) {
     result.termination = "interrupted";

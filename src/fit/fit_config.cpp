@@ -188,13 +188,21 @@ ResidualSpec read_residual(const JsonObject& r, const std::vector<CurveSpec>& cu
 StageSpec read_stage(const JsonObject& s) {
   StageSpec st;
   std::vector<std::string> methods = nlopt_method_names();
-  methods.insert(methods.begin(), "ceres");
+  methods.insert(methods.begin(), {"ceres", "multistart"});
   st.method = s.string("method", methods);
+  if (st.method == "multistart") {
+    std::vector<std::string> locals{"ceres"};
+    for (const std::string& m : nlopt_method_names()) {
+      if (m.rfind("LN_", 0) == 0) locals.push_back(m);
+    }
+    st.local = s.string_or("local", "ceres", locals);
+  }
   st.max_evaluations = s.integer_or("max_evaluations", st.max_evaluations, 1, 100000000);
   st.max_seconds = s.number_or("max_seconds", 0.0, Range::non_negative());
   st.max_iterations = static_cast<int>(s.integer_or("max_iterations", st.max_iterations, 1, 100000));
   st.relative_step = s.number_or("relative_step", st.relative_step, Range::positive());
-  st.starts = static_cast<int>(s.integer_or("starts", 1, 1, 1000));
+  st.starts = st.method == "multistart" ? static_cast<int>(s.integer_or("starts", 8, 2, 1000))
+                                         : static_cast<int>(s.integer_or("starts", 1, 1, 1000));
   st.seed = static_cast<std::uint64_t>(s.integer_or("seed", 1, 0, INT64_MAX));
   st.tolerance = s.number_or("tolerance", st.tolerance, Range::positive());
   s.finish();
@@ -253,6 +261,11 @@ FitConfig read_fit_config(const std::string& path) {
   }
   config.threads = static_cast<int>(opt.integer_or("threads", 0, 0, 1024));
   config.covariance = opt.boolean_or("covariance", true);
+  config.scale_covariance = opt.boolean_or("scale_covariance", true);
+  config.profile_intervals = opt.string_or("intervals", "wald", {"wald", "profile"}) == "profile";
+  if (config.profile_intervals && !config.covariance) {
+    throw opt.error("intervals", "profile intervals start from the covariance's errors: they need \"covariance\": true");
+  }
   opt.finish();
   root.finish();
   return config;

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/optimizers.hpp"
 
 namespace sootfit::fit {
@@ -27,6 +28,46 @@ std::string fmt(double v) {
   o.precision(5);
   o << v;
   return o.str();
+}
+
+// The forward runs a fit may take: every stage's budget and the covariance's.
+long evaluation_budget(const FitConfig& config) {
+  long budget = 1;
+  for (const StageSpec& stage : config.pipeline) {
+    budget += stage.method == "multistart" ? stage.starts * stage.max_evaluations : stage.max_evaluations;
+  }
+  if (config.covariance) budget += 2 * static_cast<long>(config.parameters.size()) + 1;
+  return budget;
+}
+
+std::string duration_text(double seconds) {
+  if (!(seconds >= 0.0) || !std::isfinite(seconds)) return "unknown";
+  if (seconds < 90.0) return fmt(std::round(seconds)) + " s";
+  if (seconds < 5400.0) return fmt(std::round(seconds / 60.0)) + " min";
+  return fmt(std::round(seconds / 360.0) / 10.0) + " h";
+}
+
+// One progress line per batch of forward runs: runs out of the budget, the
+// best chi-square so far, and the time left if the budget is used up.
+std::function<void(const Objective&)> progress_line(const FitOptions& options, long budget,
+                                                   std::chrono::steady_clock::time_point start) {
+  if (!options.log) return {};
+  return [log = options.log, budget, start](const Objective& o) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const long done = o.evaluations();
+    const double eta = done < budget ? elapsed / static_cast<double>(done) * static_cast<double>(budget - done) : 0.0;
+    log(std::to_string(done) + " of at most " + std::to_string(budget) + " forward runs, best chi-square " +
+        fmt(o.best().chi_square) + ", " + duration_text(elapsed) + " elapsed, ETA at most " + duration_text(eta));
+  };
+}
+
+std::vector<Minimum> physical_minima(const ParameterSet& set, const std::vector<LocalMinimum>& minima) {
+  std::vector<Minimum> out;
+  for (const LocalMinimum& m : minima) {
+    const Eigen::VectorXd theta = set.physical(m.scaled);
+    out.push_back({std::vector<double>(theta.data(), theta.data() + theta.size()), m.chi_square, m.starts});
+  }
+  return out;
 }
 
 void fill_parameters(FitResult& out, const ParameterSet& set, const Eigen::VectorXd& u, const CovarianceResult* cov) {
@@ -74,6 +115,90 @@ void fill_parameters(FitResult& out, const ParameterSet& set, const Eigen::Vecto
   }
 }
 
+// The chi-square p-value and what it means for this fit.
+void assess_goodness_of_fit(FitStatistics& s, const ForwardModel& model) {
+  const double dof = static_cast<double>(s.n_data - s.n_variables);
+  s.goodness_of_fit_p = chi_square_p_value(s.chi_square, dof);
+  bool estimated = false;
+  for (std::size_t k = 0; k < model.curves(); ++k) estimated = estimated || model.curve(k).sigma_estimated;
+  if (!(dof > 0.0)) {
+    s.goodness_of_fit_note = "no degrees of freedom left (as many parameters as data): no goodness of fit";
+  } else if (estimated) {
+    s.goodness_of_fit_note =
+        "the noise level of at least one curve was estimated from the curve itself, so the p-value tests the model "
+        "against that estimate: it is only as good as the estimate, and a noise estimate that absorbs misfit makes "
+        "the p-value too kind";
+  } else {
+    s.goodness_of_fit_note = "P(chi-square >= observed) for " + fmt(dof) +
+                             " degrees of freedom, if the model were right and the stated noise levels exact";
+  }
+}
+
+// Scaled Wald standard errors of the scaled parameters (NaN where unknown).
+Eigen::VectorXd scaled_errors(const CovarianceResult& cov) {
+  Eigen::VectorXd sd(cov.scaled.rows());
+  for (Eigen::Index k = 0; k < sd.size(); ++k) {
+    const double var = cov.scaled(k, k);
+    sd[k] = cov.identifiable[static_cast<std::size_t>(k)] && var >= 0.0 ? std::sqrt(var) : kUnknown;
+  }
+  return sd;
+}
+
+void fill_profiles(FitResult& out, const ParameterSet& set, const std::vector<ProfileInterval>& profiles) {
+  for (std::size_t k = 0; k < profiles.size(); ++k) {
+    const ProfileInterval& p = profiles[k];
+    ParameterResult& r = out.parameters[k];
+    const auto physical_at = [&](double scaled) {
+      if (!std::isfinite(scaled)) return kUnknown;
+      Eigen::VectorXd v = set.initial_scaled();
+      v[static_cast<Eigen::Index>(k)] = scaled;
+      return set.physical(v)[static_cast<Eigen::Index>(k)];
+    };
+    r.profile_lower = physical_at(p.lower_scaled);
+    r.profile_upper = physical_at(p.upper_scaled);
+    r.profile_runs = p.runs;
+    std::string note;
+    if (p.open_below) note += "open below: the threshold is not reached before the lower bound";
+    if (p.open_above) note += std::string(note.empty() ? "" : "; ") + "open above: the threshold is not reached before the upper bound";
+    if (!std::isfinite(r.profile_lower) || !std::isfinite(r.profile_upper)) {
+      note += std::string(note.empty() ? "" : "; ") + "an end was not located within the profile's points";
+    }
+    r.profile_note = note;
+    out.statistics.profile_runs += p.runs;
+  }
+}
+
+void add_warnings(FitResult& out, const Objective& objective) {
+  const FitStatistics& s = out.statistics;
+  for (const ParameterResult& r : out.parameters) {
+    if (r.at_bound) out.warnings.push_back(r.name + " is at a bound: the data push it beyond [" + fmt(r.lower) + ", " + fmt(r.upper) + "]");
+    if (r.identifiable && std::isfinite(r.stderr_) && r.stderr_ > std::abs(r.value)) {
+      out.warnings.push_back(r.name + " is poorly determined: standard error larger than the value");
+    }
+    if (!r.profile_note.empty()) out.warnings.push_back(r.name + " profile interval: " + r.profile_note);
+  }
+  if (objective.failures() > 0) {
+    out.warnings.push_back(std::to_string(objective.failures()) + " forward runs became unstable and counted as failed fits");
+  }
+  if (std::isfinite(s.goodness_of_fit_p) && s.goodness_of_fit_p < kGoodnessOfFitWarningP) {
+    out.warnings.push_back("goodness of fit p = " + fmt(s.goodness_of_fit_p) + " (chi-square " + fmt(s.chi_square) +
+                           " for " + std::to_string(s.n_data - s.n_variables) +
+                           " degrees of freedom): the model does not describe the data to within the noise; "
+                           "this may be a false minimum, a wrong model or an underestimated noise level");
+  } else if (std::isfinite(s.reduced_chi_square) && s.reduced_chi_square < 0.25) {
+    out.warnings.push_back("reduced chi-square " + fmt(s.reduced_chi_square) +
+                           " is far below 1: the stated noise level is larger than the residuals");
+  }
+  for (std::size_t m = 1; m < out.minima.size(); ++m) {
+    if (out.minima[m].chi_square - out.minima.front().chi_square < 1.0) {
+      out.warnings.push_back("multistart: another minimum lies within a chi-square difference of 1 of the best (" +
+                             fmt(out.minima[m].chi_square) + " against " + fmt(out.minima.front().chi_square) +
+                             "): the optimum is not unique at this noise level");
+      break;
+    }
+  }
+}
+
 }  // namespace
 
 FitResult run_fit(const FitConfig& config, const FitOptions& options) {
@@ -88,6 +213,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
         (c.sigma_estimated ? " (estimated)" : " (given)"));
   }
   Objective objective(model, options.threads > 0 ? options.threads : config.threads, options.stop);
+  objective.on_batch(progress_line(options, evaluation_budget(config), start_time));
   Eigen::VectorXd u = config.parameters.initial_scaled();
   objective.evaluate(u);
   log("start: chi-square " + fmt(objective.best().chi_square));
@@ -102,9 +228,16 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
       interrupted = true;
       break;
     }
-    const StageResult r = stage.method == "ceres" ? run_ceres_stage(objective, stage, config.residual, u)
-                                                  : run_nlopt_stage(objective, stage, config.residual, u);
-    if (stage.method == "ceres") step = stage.relative_step;
+    StageResult r;
+    if (stage.method == "multistart") {
+      MultistartResult m = run_multistart_stage(objective, stage, config.residual, u);
+      r = m.stage;
+      out.minima = physical_minima(config.parameters, m.minima);
+      if (stage.local == "ceres") step = stage.relative_step;
+    } else {
+      r = run_local_stage(objective, stage, config.residual, u);
+      if (stage.method == "ceres") step = stage.relative_step;
+    }
     u = r.best_scaled;
     method += (method.empty() ? "" : " -> ") + stage.method;
     termination += (termination.empty() ? "" : "; ") + stage.method + ": " + r.termination;
@@ -118,26 +251,47 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   const Evaluation best = objective.best();
   u = best.scaled;
 
-  std::optional<CovarianceResult> cov;
-  if (config.covariance && !interrupted) {
-    cov = covariance_at(objective, u, step);
-    for (const std::string& w : cov->warnings) out.warnings.push_back(w);
-  }
-  fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
-
   FitStatistics& s = out.statistics;
-  s.method = method;
-  s.residual = config.residual.kind == ResidualKind::Features ? "features" : "pointwise";
-  if (config.residual.loss != "none") s.residual += " (" + config.residual.loss + " loss)";
   s.n_data = static_cast<long>(objective.residual_count());
   s.n_variables = static_cast<long>(config.parameters.size());
   s.chi_square = best.chi_square;
   const double n = static_cast<double>(s.n_data), p = static_cast<double>(s.n_variables);
   s.reduced_chi_square = s.n_data > s.n_variables ? s.chi_square / (n - p) : kUnknown;
+
+  std::optional<CovarianceResult> cov;
+  if (config.covariance && !interrupted) {
+    cov = covariance_at(objective, u, step);
+    for (const std::string& w : cov->warnings) out.warnings.push_back(w);
+    if (config.scale_covariance && std::isfinite(s.reduced_chi_square)) {
+      s.covariance_scaled = true;
+      s.covariance_scale = s.reduced_chi_square;
+      cov->scaled *= s.covariance_scale;
+    }
+  }
+  fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
+  if (cov && config.profile_intervals && !objective.stop_requested()) {
+    s.intervals = "profile";
+    ProfileSpec spec;
+    spec.threshold = 3.84 * (s.covariance_scaled ? s.covariance_scale : 1.0);
+    spec.relative_step = step;
+    const std::vector<ProfileInterval> profiles =
+        profile_intervals(objective, config.residual, u, scaled_errors(*cov), spec);
+    fill_profiles(out, config.parameters, profiles);
+    if (!profiles.empty() && profiles.front().lowest_cost < best.cost - 1e-9 * std::abs(best.cost)) {
+      out.warnings.push_back("the profile runs found a lower chi-square (" + fmt(objective.best().chi_square) +
+                             ") than the fit's optimum: the fit had not converged, and its values are not the best point");
+    }
+    interrupted = interrupted || objective.stop_requested();
+  }
+
+  s.method = method;
+  s.residual = config.residual.kind == ResidualKind::Features ? "features" : "pointwise";
+  if (config.residual.loss != "none") s.residual += " (" + config.residual.loss + " loss)";
   s.aic = n * std::log(s.chi_square / n) + 2.0 * p;
   s.bic = n * std::log(s.chi_square / n) + std::log(n) * p;
   s.termination = interrupted ? "interrupted: best point so far (" + termination + ")" : termination;
   s.complete = !interrupted && !exhausted;
+  assess_goodness_of_fit(s, model);
 
   // The curves at the best point (not counted as fit evaluations); skipped
   // after a stop request, which must end the run promptly.
@@ -162,19 +316,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   s.n_evaluations = objective.evaluations();
   s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
 
-  for (const ParameterResult& r : out.parameters) {
-    if (r.at_bound) out.warnings.push_back(r.name + " is at a bound: the data push it beyond [" + fmt(r.lower) + ", " + fmt(r.upper) + "]");
-    if (r.identifiable && std::isfinite(r.stderr_) && r.stderr_ > std::abs(r.value)) {
-      out.warnings.push_back(r.name + " is poorly determined: standard error larger than the value");
-    }
-  }
-  if (objective.failures() > 0) {
-    out.warnings.push_back(std::to_string(objective.failures()) + " forward runs became unstable and counted as failed fits");
-  }
-  if (std::isfinite(s.reduced_chi_square) && (s.reduced_chi_square > 4.0 || s.reduced_chi_square < 0.25)) {
-    out.warnings.push_back("reduced chi-square " + fmt(s.reduced_chi_square) +
-                           " is far from 1: the noise level or the model does not describe the residuals");
-  }
+  add_warnings(out, objective);
   if (!s.complete) out.warnings.push_back(interrupted ? "the fit was interrupted: this is the best point so far"
                                                       : "the last stage ran out of budget before converging");
   return out;

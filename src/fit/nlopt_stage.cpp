@@ -140,6 +140,7 @@ StageResult run_nlopt_stage(Objective& objective, const StageSpec& stage, const 
     for (char s : stopped) interrupted = interrupted || s;
   }
   result.best_scaled = objective.best().scaled;
+  result.local_best_scaled = objective.best_since(before).scaled;
   result.evaluations = objective.evaluations() - before;
   result.interrupted = interrupted || outcome == nlopt::FORCED_STOP;
   result.termination = describe(result.interrupted ? nlopt::FORCED_STOP : outcome);

@@ -1,5 +1,6 @@
 #include "sootfit/fit/objective.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -89,6 +90,7 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
     out[p].cost = cost_of(out[p].residuals);
     record(out[p]);
   }
+  if (on_batch_) on_batch_(*this);
   return out;
 }
 
@@ -123,10 +125,14 @@ double Objective::cost_of(const Eigen::VectorXd& r) const {
   return sum;
 }
 
-Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
+Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h, const std::vector<bool>& held) {
   const Eigen::Index n = u.size();
+  const auto is_held = [&](Eigen::Index k) { return static_cast<std::size_t>(k) < held.size() && held[static_cast<std::size_t>(k)]; };
   std::vector<Eigen::VectorXd> points;
+  std::vector<Eigen::Index> columns;
   for (Eigen::Index k = 0; k < n; ++k) {
+    if (is_held(k)) continue;
+    columns.push_back(k);
     for (double sign : {1.0, -1.0}) {
       Eigen::VectorXd v = u;
       v[k] += sign * h;
@@ -134,11 +140,19 @@ Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h) {
     }
   }
   const std::vector<Evaluation> runs = evaluate(points);
-  Eigen::MatrixXd J(static_cast<Eigen::Index>(n_residuals_), n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    J.col(k) = (runs[2 * k].residuals - runs[2 * k + 1].residuals) / (2.0 * h);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_residuals_), n);
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    J.col(columns[c]) = (runs[2 * c].residuals - runs[2 * c + 1].residuals) / (2.0 * h);
   }
   return J;
+}
+
+const Evaluation& Objective::best_since(long first) const {
+  std::size_t best = best_;
+  for (std::size_t i = static_cast<std::size_t>(std::max(first, 0L)); i < history_.size(); ++i) {
+    if (best < static_cast<std::size_t>(first) || history_[i].cost < history_[best].cost) best = i;
+  }
+  return history_[best];
 }
 
 void Objective::record(const Evaluation& e) {

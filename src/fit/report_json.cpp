@@ -19,10 +19,12 @@ constexpr double kReportedCorrelation = 0.1;
 }  // namespace
 
 json report_json(const FitResult& result) {
+  const FitStatistics& s = result.statistics;
   json parameters = json::object();
-  for (const ParameterResult& p : result.parameters)
+  for (const ParameterResult& p : result.parameters) {
     parameters[p.name] = {
-        {"value", number(p.value)},
+        // Not identifiable: no value is reported; the optimiser's last one is kept apart.
+        {"value", p.identifiable ? number(p.value) : json(nullptr)},
         {"stderr", number(p.stderr_)},
         {"ci95", json::array({number(p.ci95_lower), number(p.ci95_upper)})},
         {"initial", number(p.initial)},
@@ -33,8 +35,14 @@ json report_json(const FitResult& result) {
         {"scale", p.scale},
         {"identifiable", p.identifiable},
     };
+    if (!p.identifiable) parameters[p.name]["last_value"] = number(p.value);
+    if (s.intervals == "profile") {
+      parameters[p.name]["profile95"] = json::array({number(p.profile_lower), number(p.profile_upper)});
+      parameters[p.name]["profile_runs"] = p.profile_runs;
+      parameters[p.name]["profile_note"] = p.profile_note;
+    }
+  }
 
-  const FitStatistics& s = result.statistics;
   json statistics = {
       {"method", s.method},
       {"residual", s.residual},
@@ -43,6 +51,12 @@ json report_json(const FitResult& result) {
       {"n_variables", s.n_variables},
       {"chi_square", number(s.chi_square)},
       {"reduced_chi_square", number(s.reduced_chi_square)},
+      {"goodness_of_fit_p", number(s.goodness_of_fit_p)},
+      {"goodness_of_fit_note", s.goodness_of_fit_note},
+      {"covariance_scaled", s.covariance_scaled},
+      {"covariance_scale", number(s.covariance_scale)},
+      {"intervals", s.intervals},
+      {"profile_runs", s.profile_runs},
       {"aic", number(s.aic)},
       {"bic", number(s.bic)},
       {"wall_seconds", number(s.wall_seconds)},
@@ -77,7 +91,15 @@ json report_json(const FitResult& result) {
                       {"sigma_estimated", c.sigma_estimated},
                       {"n_points", c.axis.size()}});
 
-  return {{"parameters", std::move(parameters)}, {"statistics", std::move(statistics)},
+  json minima = json::array();
+  for (const Minimum& m : result.minima) {
+    json values = json::object();
+    for (std::size_t k = 0; k < m.values.size() && k < result.parameters.size(); ++k)
+      values[result.parameters[k].name] = number(m.values[k]);
+    minima.push_back({{"values", std::move(values)}, {"chi_square", number(m.chi_square)}, {"starts", m.starts}});
+  }
+
+  return {{"parameters", std::move(parameters)}, {"minima", std::move(minima)}, {"statistics", std::move(statistics)},
           {"warnings", result.warnings},         {"correlations", std::move(correlations)},
           {"features", std::move(features)},     {"curves", std::move(curves)}};
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/report.hpp"
 
 namespace sootfit::fit {
@@ -49,8 +50,8 @@ std::string code(const std::string& text) {
 std::string unit_text(const std::string& unit) { return unit.empty() ? "dimensionless" : unit; }
 
 std::string value_cell(const ParameterResult& p) {
+  if (!p.identifiable) return "n/a: not identifiable from these data (last value " + format(p.value) + ")";
   std::string text = format(p.value);
-  if (!p.identifiable) return text + " (not identifiable from these data)";
   if (!std::isfinite(p.stderr_)) return text + " ± n/a";
   text += " ± " + format(p.stderr_);
   if (std::isfinite(p.value) && p.value != 0.0)
@@ -107,6 +108,12 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
   const FitStatistics& s = result.statistics;
   std::string md = "# Fit report\n\n";
   if (!result.config.empty()) md += "Configuration: " + code(result.config) + "\n\n";
+  if (std::isfinite(s.goodness_of_fit_p) && s.goodness_of_fit_p < kGoodnessOfFitWarningP)
+    md += "**The model does not describe the data to within the noise:** the goodness-of-fit p-value is " +
+          format(s.goodness_of_fit_p, std::chars_format::general, 3) + " (chi-square " + format(s.chi_square) +
+          " for " + std::to_string(s.n_data - s.n_variables) +
+          " degrees of freedom). The values below are this model's best point, not a measurement the data "
+          "support; see [[Warnings]].\n\n";
   md +=
       "Values are in SI units (N, m, s; the unit column names each parameter's). "
       "Residuals are in units of the noise level σ, so chi-square is dimensionless.\n\n";
@@ -125,6 +132,12 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
       {"variables", count(s.n_variables)},
       {"chi-square", format(s.chi_square)},
       {"reduced chi-square", format(s.reduced_chi_square)},
+      {"goodness of fit p", format(s.goodness_of_fit_p, std::chars_format::general, 3) +
+                                (s.goodness_of_fit_note.empty() ? "" : " (" + cell(s.goodness_of_fit_note) + ")")},
+      {"standard errors", s.covariance_scaled ? "scaled by sqrt(reduced chi-square) = " +
+                                                    format(std::sqrt(s.covariance_scale), std::chars_format::general, 4) +
+                                                    " (scale_covariance, as lmfit's scale_covar)"
+                                              : "not scaled: from the stated noise levels alone"},
       {"Akaike info crit", format(s.aic)},
       {"Bayesian info crit", format(s.bic)},
       {"wall time", format(s.wall_seconds) + " s"},
@@ -140,16 +153,50 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
   if (result.parameters.empty()) {
     md += "No variables.\n\n";
   } else {
-    md +=
-        "| name | value ± stderr (% of value) | 95 % interval | initial | "
-        "bounds [lower, upper] | at bound | unit | scale |\n"
-        "|---|---|---|---|---|---|---|---|\n";
-    for (const ParameterResult& p : result.parameters)
+    const bool profile = s.intervals == "profile";
+    md += std::string("| name | value ± stderr (% of value) | 95 % interval (Wald) | ") +
+          (profile ? "95 % interval (profile) | " : "") +
+          "initial | bounds [lower, upper] | at bound | unit | scale |\n|---|---|---|" +
+          (profile ? "---|" : "") + "---|---|---|---|---|\n";
+    for (const ParameterResult& p : result.parameters) {
       md += "| " + code(p.name) + " | " + value_cell(p) + " | " +
-            (p.identifiable ? interval_cell(p.ci95_lower, p.ci95_upper) : std::string("n/a")) +
-            " | " + format(p.initial) + " | [" + format(p.lower) + ", " + format(p.upper) + "] | " +
-            (p.at_bound ? "**yes**" : "no") + " | " + cell(unit_text(p.unit)) + " | " +
-            cell(p.scale) + " |\n";
+            (p.identifiable ? interval_cell(p.ci95_lower, p.ci95_upper) : std::string("n/a")) + " | ";
+      if (profile)
+        md += interval_cell(p.profile_lower, p.profile_upper) +
+              (p.profile_note.empty() ? "" : " (" + cell(p.profile_note) + ")") + ", " +
+              std::to_string(p.profile_runs) + " runs | ";
+      md += format(p.initial) + " | [" + format(p.lower) + ", " + format(p.upper) + "] | " +
+            (p.at_bound ? "**yes**" : "no") + " | " + cell(unit_text(p.unit)) + " | " + cell(p.scale) + " |\n";
+    }
+    md += "\n";
+    if (profile)
+      md += "The profile interval holds the values where chi-square, minimised over the other parameters, rises "
+            "by less than 3.84" + std::string(s.covariance_scaled ? " times the covariance scale" : "") +
+            " above the optimum (" + std::to_string(s.profile_runs) + " forward runs in all).\n\n";
+  }
+
+  if (!result.minima.empty()) {
+    md += "## [[Minima]] (multistart: distinct minima, best first)\n\n| chi-square | Δ chi-square | starts |";
+    std::string rule = "|---|---|---|";
+    for (const ParameterResult& p : result.parameters) {
+      md += ' ';
+      md += code(p.name);
+      md += " |";
+      rule += "---|";
+    }
+    md += '\n';
+    md += rule;
+    md += '\n';
+    for (const Minimum& m : result.minima) {
+      md += "| " + format(m.chi_square) + " | " + format(m.chi_square - result.minima.front().chi_square) +
+            " | " + std::to_string(m.starts) + " |";
+      for (double v : m.values) {
+        md += ' ';
+        md += format(v);
+        md += " |";
+      }
+      md += "\n";
+    }
     md += "\n";
   }
 

@@ -41,6 +41,7 @@
 #include "sootfit/io/scene_reader.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
+#include "../support/synthetic_curve.hpp"
 
 namespace {
 
@@ -86,22 +87,11 @@ class Fitter : public ::testing::Test {
     dir_ = scratch_->path();
     curve_ = dir_ / "curve.csv";
 
-    std::vector<io::SceneOverride> overrides;
-    for (const auto& [key, value] : kShorten) overrides.push_back({key, json(value)});
-    overrides.push_back({"hamaker.substrate.A_J", json(kTruthSubstrate)});
-    overrides.push_back({"hamaker.tip.A_J", json(kTruthTip)});
-    const afm::Scene scene = io::read_scene(kScene, overrides);
-    afm::Experiment experiment(scene);
-    const afm::ExperimentResult run = experiment.run();
     // The same rows as `sootfit synth` writes (see SynthWritesTheSameCurve).
-    Random rng(kNoiseSeed);
-    std::ofstream out(curve_);
-    out << "# single_particle_pull, shortened, at the truth, noise 1e-11 N seed 3\n";
-    out << "time_s,displacement_m,force_N\n" << std::setprecision(17);
-    const double z0 = run.curve.front().base_z_m;
-    for (const afm::CurveSample& s : run.curve) {
-      out << s.time_s << ',' << s.base_z_m - z0 << ',' << s.force_apparent_N + kNoise * rng.normal() << '\n';
-    }
+    test::SyntheticCurve curve{kScene, {kShorten.begin(), kShorten.end()}, kNoise, kNoiseSeed};
+    curve.values["hamaker.substrate.A_J"] = kTruthSubstrate;
+    curve.values["hamaker.tip.A_J"] = kTruthTip;
+    test::write_synthetic_curve(curve, curve_);
   }
   static void TearDownTestSuite() { scratch_.reset(); }
 

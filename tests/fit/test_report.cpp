@@ -227,15 +227,18 @@ TEST_F(FitReport, JsonHasTheStableKeysAndValues) {
   const json j = json::parse(slurp(paths.json));
   EXPECT_EQ(j, report_json(result));
 
-  EXPECT_EQ(keys_of(j), (std::set<std::string>{"parameters", "statistics", "warnings",
-                                               "correlations", "features", "curves"}));
+  EXPECT_EQ(keys_of(j), (std::set<std::string>{"parameters", "statistics", "warnings", "correlations",
+                                               "features", "curves", "minima"}));
   EXPECT_EQ(keys_of(j["parameters"]),
             (std::set<std::string>{"contact.sliding.mu", "necks.bending.stiffness"}));
   const std::set<std::string> parameter_keys{"value", "stderr",      "ci95",     "initial",
                                              "lower", "upper",       "at_bound", "unit",
                                              "scale", "identifiable"};
-  for (const auto& [name, p] : j["parameters"].items())
-    EXPECT_EQ(keys_of(p), parameter_keys) << name;
+  EXPECT_EQ(keys_of(j["parameters"]["contact.sliding.mu"]), parameter_keys);
+  // A parameter the data do not determine has no value; the optimiser's last one is kept apart.
+  std::set<std::string> unidentified_keys = parameter_keys;
+  unidentified_keys.insert("last_value");
+  EXPECT_EQ(keys_of(j["parameters"]["necks.bending.stiffness"]), unidentified_keys);
 
   const json& mu = j["parameters"]["contact.sliding.mu"];
   EXPECT_DOUBLE_EQ(mu["value"].get<double>(), 0.31234);
@@ -253,7 +256,8 @@ TEST_F(FitReport, JsonHasTheStableKeysAndValues) {
   EXPECT_EQ(mu["identifiable"], true);
 
   const json& k = j["parameters"]["necks.bending.stiffness"];
-  EXPECT_DOUBLE_EQ(k["value"].get<double>(), 2.5e-3);
+  EXPECT_TRUE(k["value"].is_null());
+  EXPECT_DOUBLE_EQ(k["last_value"].get<double>(), 2.5e-3);
   EXPECT_TRUE(k["stderr"].is_null());
   EXPECT_EQ(k["ci95"], json::array({nullptr, nullptr}));
   EXPECT_EQ(k["at_bound"], true);
@@ -266,8 +270,9 @@ TEST_F(FitReport, JsonHasTheStableKeysAndValues) {
   const json& s = j["statistics"];
   EXPECT_EQ(keys_of(s),
             (std::set<std::string>{"method", "residual", "n_evaluations", "n_data", "n_variables",
-                                   "chi_square", "reduced_chi_square", "aic", "bic", "wall_seconds",
-                                   "termination", "complete"}));
+                                   "chi_square", "reduced_chi_square", "goodness_of_fit_p",
+                                   "goodness_of_fit_note", "covariance_scaled", "covariance_scale", "intervals",
+                                   "profile_runs", "aic", "bic", "wall_seconds", "termination", "complete"}));
   EXPECT_EQ(s["method"], "GN_DIRECT_L -> ceres");
   EXPECT_EQ(s["residual"], "pointwise");
   EXPECT_EQ(s["n_evaluations"], 30);

@@ -44,12 +44,13 @@ struct ResidualSpec {
 };
 
 struct StageSpec {
-  std::string method;          // "ceres" or an NLopt algorithm name, e.g. "LN_BOBYQA"
+  std::string method;          // "ceres", "multistart" or an NLopt algorithm name, e.g. "LN_BOBYQA"
   long max_evaluations = 200;  // forward-model runs
   double max_seconds = 0.0;    // 0: no time budget
   int max_iterations = 50;     // ceres
   double relative_step = 0.01; // ceres: central-difference step in scaled units
-  int starts = 1;              // NLopt local methods: parallel multistart points
+  int starts = 1;              // NLopt local methods: parallel multistart points; multistart: K local fits
+  std::string local = "ceres"; // multistart: the local method of each start ("ceres" or an NLopt LN_ name)
   std::uint64_t seed = 1;      // stochastic methods and multistart
   double tolerance = 1e-6;     // relative tolerance on the objective / parameters
 };
@@ -67,6 +68,8 @@ struct FitConfig {
   std::vector<StageSpec> pipeline;
   int threads = 0;                 // 0: all cores
   bool covariance = true;
+  bool scale_covariance = true;    // errors scaled by sqrt(reduced chi-square), as lmfit's scale_covar
+  bool profile_intervals = false;  // optimizer.intervals = "profile": profile-likelihood intervals too
 };
 
 // Reads and checks a fit configuration; bad input throws InputError naming

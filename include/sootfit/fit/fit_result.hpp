@@ -23,6 +23,19 @@ struct ParameterResult {
   double upper = kUnknown;
   bool at_bound = false;
   bool identifiable = true;    // false: the data do not determine it
+  // Profile-likelihood 95 % interval (optimizer.intervals = "profile"): where
+  // chi-square, minimised over the other parameters, rises by the threshold.
+  double profile_lower = kUnknown;
+  double profile_upper = kUnknown;
+  std::string profile_note;    // e.g. "open below: reaches the lower bound"
+  long profile_runs = 0;       // forward runs the profile of this parameter cost
+};
+
+// One distinct local minimum found by a multistart stage.
+struct Minimum {
+  std::vector<double> values;  // physical parameter values, in parameter order
+  double chi_square = kUnknown;
+  int starts = 0;              // how many local fits ended there
 };
 
 struct FitStatistics {
@@ -33,6 +46,12 @@ struct FitStatistics {
   long n_variables = 0;
   double chi_square = kUnknown;
   double reduced_chi_square = kUnknown;
+  double goodness_of_fit_p = kUnknown;  // P(chi-square >= observed) for N - p degrees of freedom
+  std::string goodness_of_fit_note;     // what the p-value means here (e.g. with estimated noise)
+  bool covariance_scaled = false;       // errors multiplied by sqrt(reduced chi-square), as lmfit's scale_covar
+  double covariance_scale = 1.0;        // the factor applied to the covariance
+  std::string intervals = "wald";       // "wald" or "profile" (both reported)
+  long profile_runs = 0;
   double aic = kUnknown;
   double bic = kUnknown;
   double wall_seconds = 0.0;
@@ -69,6 +88,7 @@ struct FitResult {
   std::vector<CurveComparison> curves;
   std::vector<FeatureComparison> features;
   std::vector<std::string> warnings;
+  std::vector<Minimum> minima;           // multistart stages: distinct minima, best first
   // One row per forward evaluation: the physical parameter values and the objective (chi-square).
   std::vector<std::vector<double>> history_parameters;
   std::vector<double> history_chi_square;

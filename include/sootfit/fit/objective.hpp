@@ -47,14 +47,21 @@ class Objective {
   void record(const Evaluation& e);
 
   // Jacobian of all residuals by central differences with step h in scaled
-  // units: the 2n perturbed runs go in one parallel batch.
-  Eigen::MatrixXd jacobian(const Eigen::VectorXd& scaled, double h);
+  // units: the 2n perturbed runs go in one parallel batch. Columns of held
+  // parameters (held[k] true) are left zero and cost no run.
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& scaled, double h, const std::vector<bool>& held = {});
 
   long evaluations() const { return static_cast<long>(history_.size()); }
   long failures() const { return failures_; }
   const std::vector<Evaluation>& history() const { return history_; }
   // The best point so far (lowest cost, first in record order on ties).
   const Evaluation& best() const { return history_[best_]; }
+  // The best point among the evaluations recorded from index `first` on
+  // (one local fit of a multistart or a profile); the overall best when none.
+  const Evaluation& best_since(long first) const;
+
+  // Called after every recorded batch of evaluations (progress lines).
+  void on_batch(std::function<void(const Objective&)> callback) { on_batch_ = std::move(callback); }
 
  private:
   const ForwardModel& model_;
@@ -65,6 +72,7 @@ class Objective {
   std::vector<Evaluation> history_;
   std::size_t best_ = 0;
   long failures_ = 0;
+  std::function<void(const Objective&)> on_batch_;
 };
 
 }  // namespace sootfit::fit

@@ -13,7 +13,8 @@ namespace sootfit::fit {
 
 struct StageResult {
   std::string method;
-  Eigen::VectorXd best_scaled;
+  Eigen::VectorXd best_scaled;        // the best point of the whole fit so far
+  Eigen::VectorXd local_best_scaled;  // the best point of this stage's own evaluations
   std::string termination;   // why it stopped, in words
   bool budget_exhausted = false;
   bool interrupted = false;
@@ -23,10 +24,52 @@ struct StageResult {
 // Robust loss rho(s) of a squared residual s with scale a, as in Ceres.
 double robust_loss(const std::string& loss, double scale, double s);
 
+// held[k] true keeps parameter k at its start value (profile likelihood).
 StageResult run_ceres_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
-                            const Eigen::VectorXd& start);
+                            const Eigen::VectorXd& start, const std::vector<bool>& held = {});
 StageResult run_nlopt_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
                             const Eigen::VectorXd& start);
+
+// Multistart: stage.starts local fits (stage.local), the first from `start`,
+// the others from a space-filling design over the bounds; the distinct
+// minima they reach are returned in `minima`, best first.
+struct LocalMinimum {
+  Eigen::VectorXd scaled;
+  double chi_square;
+  int starts;
+};
+struct MultistartResult {
+  StageResult stage;
+  std::vector<LocalMinimum> minima;
+};
+MultistartResult run_multistart_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
+                                      const Eigen::VectorXd& start);
+
+// Runs the stage's method: Ceres or NLopt (a multistart has its own entry).
+StageResult run_local_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
+                            const Eigen::VectorXd& start);
+
+// Profile likelihood: for each parameter, the values on either side of the
+// optimum where the cost, minimised over the other parameters (Ceres, the
+// parameter held), exceeds the optimum's by `threshold` (3.84 for a 95 %
+// interval of one parameter, times the covariance scale when it is applied).
+struct ProfileSpec {
+  double threshold = 3.84;
+  double relative_step = 0.01;   // Ceres' central-difference step
+  int max_iterations = 20;       // per profile point
+  int max_points = 8;            // profile points per side
+};
+struct ProfileInterval {
+  double lower_scaled = 0.0, upper_scaled = 0.0;  // NaN: not found within max_points
+  bool open_below = false, open_above = false;    // the bound is reached before the threshold
+  long runs = 0;
+  double lowest_cost = 0.0;                       // below the optimum's: the fit had not converged
+};
+// sd_scaled: the Wald standard errors in scaled units (first trial steps;
+// NaN entries start from a tenth of the bound width).
+std::vector<ProfileInterval> profile_intervals(Objective& objective, const ResidualSpec& residual,
+                                               const Eigen::VectorXd& best, const Eigen::VectorXd& sd_scaled,
+                                               const ProfileSpec& spec);
 
 struct CovarianceResult {
   Eigen::MatrixXd scaled;            // covariance of the scaled parameters (NaN rows/cols: not identifiable)

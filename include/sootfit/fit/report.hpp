@@ -34,8 +34,13 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result);
 // report.json's content. Keys:
 //   parameters.<dotted name>.{value, stderr, ci95: [lower, upper], initial, lower, upper,
 //                             at_bound, unit, scale, identifiable}
+//     value is null when not identifiable, the optimiser's last value then in last_value;
+//     with profile intervals also profile95: [lower, upper], profile_runs, profile_note
 //   statistics.{method, residual, n_evaluations, n_data, n_variables, chi_square,
-//               reduced_chi_square, aic, bic, wall_seconds, termination, complete}
+//               reduced_chi_square, goodness_of_fit_p, goodness_of_fit_note,
+//               covariance_scaled, covariance_scale, intervals, profile_runs,
+//               aic, bic, wall_seconds, termination, complete}
+//   minima: [{values: {<name>: value}, chi_square, starts}] (multistart stages; best first)
 //   warnings: [string]
 //   correlations.<name>.<other name>: r, both ways, for |r| > 0.1 only
 //   features: [{curve, name, measured, fitted, sigma}]

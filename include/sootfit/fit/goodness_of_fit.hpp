@@ -1,0 +1,19 @@
+#pragma once
+// How well a model describes data, as a probability: the chi-square p-value.
+namespace sootfit::fit {
+
+// Q(a, x) = Gamma(a, x) / Gamma(a): the regularised upper incomplete gamma
+// function, for a > 0 and x >= 0 (NaN otherwise).
+double regularized_gamma_q(double a, double x);
+
+// The probability that a chi-square variable with `dof` degrees of freedom
+// is at least `chi_square`: P(X >= chi_square) = Q(dof / 2, chi_square / 2).
+// A small value says that residuals this large are unlikely if the model is
+// right and the noise level is the one assumed. NaN when dof <= 0.
+double chi_square_p_value(double chi_square, double dof);
+
+// Below this p-value a report warns that the model does not describe the data
+// to within the noise.
+inline constexpr double kGoodnessOfFitWarningP = 1e-3;
+
+}  // namespace sootfit::fit
