@@ -5,10 +5,12 @@
 // the data leave a side open up to the bound.
 //
 // The search on each side steps out from the optimum, first by 1.96 Wald
-// standard errors (the answer for a quadratic valley), then by the secant of
-// sqrt(cost rise), which is linear in the distance for a quadratic valley,
-// until the rise is within 10 % of the threshold or a bound is reached. Each
+// standard errors (the answer for a quadratic valley), then by the factor
+// that would reach the threshold in a quadratic valley, until the rise is
+// within 10 % of the threshold, brackets it, or a bound is reached (the side
+// is then open). A bracket is narrowed by the secant of sqrt(rise). Each
 // profile point starts the other parameters from the previous point's.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -68,36 +70,59 @@ class Profiler {
       return out;
     }
     Eigen::VectorXd warm = best_;
-    double below_t = 0.0, below_rise = 0.0;  // last point under the threshold
+    // Bracket [below, above] of the crossing, with the rises found there.
+    double below = 0.0, below_rise = 0.0, above = 0.0, above_rise = 0.0;
     double t = std::min(first_step, limit);
-    for (int point = 0; point < spec_.max_points; ++point) {
+    int point = 0;
+    for (; point < spec_.max_points; ++point) {
       if (objective_.stop_requested()) return out;
       const double r = rise(j, best_[k] + direction * t, warm);
       if (std::abs(r - target) <= 0.1 * target) {
         out.distance = t;
         return out;
       }
+      if (r > target) {
+        above = t;
+        above_rise = r;
+        break;
+      }
+      below = t;
+      below_rise = std::max(r, 0.0);
+      if (t >= limit) {
+        out.distance = limit;
+        out.open = true;
+        return out;
+      }
+      const double grow = r > 0.0 ? std::sqrt(target / r) : 4.0;
+      t = std::min(t * std::clamp(grow, 1.25, 4.0), limit);
+    }
+    if (above == 0.0) return out;  // not bracketed within max_points
+    // Refine inside the bracket by the secant of sqrt(rise), which is linear
+    // in the distance for a quadratic valley. The bracket only shrinks, so a
+    // rough profile (discrete events make chi-square jitter) cannot throw
+    // the search out of it.
+    const auto secant = [&] {
+      const double a = std::sqrt(below_rise), b = std::sqrt(above_rise), c = std::sqrt(target);
+      return below + (above - below) * (c - a) / (b - a);
+    };
+    for (++point; point < spec_.max_points && above - below > 0.05 * above; ++point) {
+      if (objective_.stop_requested()) return out;
+      const double width = above - below;
+      t = std::clamp(secant(), below + 0.1 * width, above - 0.1 * width);
+      const double r = rise(j, best_[k] + direction * t, warm);
+      if (std::abs(r - target) <= 0.1 * target) {
+        out.distance = t;
+        return out;
+      }
       if (r < target) {
-        if (t >= limit) {
-          out.distance = limit;
-          out.open = true;
-          return out;
-        }
-        below_t = t;
+        below = t;
         below_rise = std::max(r, 0.0);
-        const double grow = r > 0.0 ? std::sqrt(target / r) : 4.0;
-        t = std::min({t * std::min(grow, 4.0), limit});
       } else {
-        // Bracketed: secant of sqrt(rise) between the last point below and this one.
-        const double a = std::sqrt(below_rise), b = std::sqrt(r), c = std::sqrt(target);
-        const double next = below_t + (t - below_t) * (c - a) / (b - a);
-        if (point + 1 == spec_.max_points) {
-          out.distance = next;
-          return out;
-        }
-        t = next;
+        above = t;
+        above_rise = r;
       }
     }
+    out.distance = secant();
     return out;
   }
 
