@@ -6,6 +6,7 @@
 
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
+#include "sootfit/fit/parameter_hints.hpp"
 
 #include "sootfit/io/json_object.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -81,8 +82,10 @@ FitParameter read_parameter(const JsonObject& params, const std::string& name, c
     throw params.error(name, "the scene value at this key is an integer (a count), which cannot be fitted");
   }
   if (current == nullptr || !current->is_number()) {
+    const std::string hint = unknown_parameter_hint(scene, name);
     throw params.error(name, "unknown parameter: the scene " + scene_path +
-                                 " has no number at that key (parameters are dotted scene keys, e.g. contact.sliding.mu)");
+                                 " has no number at that key (parameters are dotted scene keys, e.g. contact.sliding.mu)" +
+                                 (hint.empty() ? "" : "; " + hint));
   }
   const JsonObject p = params.object(name);
   FitParameter f;

@@ -1,6 +1,7 @@
 #include "sootfit/fit/fitter.hpp"
 
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <sstream>
 
@@ -113,6 +114,18 @@ void fill_parameters(FitResult& out, const ParameterSet& set, const Eigen::Vecto
       }
     }
   }
+}
+
+// The scene of curve k at theta, ready to be written elsewhere: the
+// aggregate file made absolute (scene paths are relative to the scene file).
+nlohmann::json best_scene(const FitConfig& config, std::size_t k, const Eigen::VectorXd& theta) {
+  nlohmann::json document = curve_scene_document(config, k, theta).document;
+  if (document.contains("aggregate") && document["aggregate"].contains("file") && document["aggregate"]["file"].is_string()) {
+    const std::filesystem::path file = document["aggregate"]["file"].get<std::string>();
+    const std::filesystem::path folder = std::filesystem::path(config.scene_path).parent_path();
+    document["aggregate"]["file"] = std::filesystem::absolute(folder / file).lexically_normal().string();
+  }
+  return document;
 }
 
 // The chi-square p-value and what it means for this fit.
@@ -297,6 +310,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   // after a stop request, which must end the run promptly.
   const Eigen::VectorXd theta = config.parameters.physical(u);
   if (interrupted) out.warnings.push_back("interrupted: the fitted curves were not simulated again for the report");
+  for (std::size_t k = 0; k < model.curves(); ++k) out.best_scenes.push_back(best_scene(config, k, theta));
   for (std::size_t k = 0; k < model.curves() && !interrupted; ++k) {
     try {
       const ModelCurve m = model.simulate(k, theta);

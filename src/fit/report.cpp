@@ -1,5 +1,6 @@
-// write_fit_report: checks the result, then writes report.json, report.h5, the
-// two plots and, last, report.md (which says which plots could be made).
+// write_fit_report: checks the result, then writes report.json, report.h5,
+// best_scene.json, the two plots and, last, report.md (which says which
+// plots could be made).
 #include "sootfit/fit/report.hpp"
 
 #include <filesystem>
@@ -85,6 +86,7 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result) {
       paths.json,
       report_json(result).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   write_report_hdf5(paths.hdf5, result);
+  write_best_scenes(dir, result);
 
   // The plot warnings go into the Markdown only: report.json keeps the fit's own.
   FitResult shown = result;

@@ -19,10 +19,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "sootfit/afm/experiment.hpp"
 #include "sootfit/fit/fit_config.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/report.hpp"
+#include "sootfit/io/scene_reader.hpp"
 #include "../support/scratch.hpp"
 #include "../support/synthetic_curve.hpp"
 
@@ -167,6 +169,32 @@ TEST_F(FitTrust, ProfileIntervalsAgreeWithWaldOnANearlyLinearProblem) {
   int progress = 0;
   for (const std::string& line : log) progress += line.find("forward runs, best chi-square") != std::string::npos;
   EXPECT_GT(progress, 3);
+}
+
+// best_scene.json runs from the report folder and gives, bitwise, the curve
+// of the scene with the fitted values set by hand.
+TEST_F(FitTrust, BestSceneReproducesTheFittedCurve) {
+  const fit::FitResult r = fit("best_scene", single_config({{"covariance", false}}));
+  const fs::path folder = scratch_->path() / "best_scene";
+  ASSERT_EQ(fit::write_best_scenes(folder.string(), r), std::vector<std::string>{(folder / "best_scene.json").string()});
+  std::vector<io::SceneOverride> by_hand{{"protocol.final_height_m", json(4.3e-8)}, {"protocol.dwell_s", json(1e-9)}};
+  for (const fit::ParameterResult& p : r.parameters) by_hand.push_back({p.name, json(p.value)});
+  const afm::ExperimentResult expected = afm::Experiment(io::read_scene(kSingle, by_hand)).run();
+  const afm::ExperimentResult replay = afm::Experiment(io::read_scene((folder / "best_scene.json").string())).run();
+  ASSERT_EQ(replay.curve.size(), expected.curve.size());
+  for (std::size_t i = 0; i < replay.curve.size(); ++i) {
+    ASSERT_EQ(replay.curve[i].force_apparent_N, expected.curve[i].force_apparent_N) << "sample " << i;
+  }
+}
+
+// Curves with different scenes get one file each, numbered by curve.
+TEST_F(FitTrust, CurvesWithDifferentScenesGetOneBestSceneEach) {
+  fit::FitResult r;
+  r.best_scenes = {json{{"seed", 1}}, json{{"seed", 2}}};
+  const fs::path folder = scratch_->path() / "two_scenes";
+  fs::create_directories(folder);
+  const std::vector<std::string> written = fit::write_best_scenes(folder.string(), r);
+  EXPECT_EQ(written, (std::vector<std::string>{(folder / "best_scene_0.json").string(), (folder / "best_scene_1.json").string()}));
 }
 
 }  // namespace

@@ -407,6 +407,21 @@ TEST_F(Fitter, RejectsAnUnknownParameterName) {
   EXPECT_TRUE(contains(message, path)) << message;
   EXPECT_TRUE(contains(message, "parameters.hamaker.substrat.A_J")) << message;
   EXPECT_TRUE(contains(message, "unknown parameter")) << message;
+  // One letter away from a number of the scene: it is suggested.
+  EXPECT_TRUE(contains(message, "did you mean hamaker.substrate.A_J?")) << message;
+}
+
+// A key the scene reads only in another mode says which; the fitted offset
+// points to fit_offset.
+TEST_F(Fitter, UnknownParameterNamesTheModeOrTheOffsetKey) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["parameters"]["cantilever.k_c_N_m"] = {{"lower", 1e-3}, {"upper", 1e-2}};
+  std::string message = config_error("mode_only_parameter", config);
+  EXPECT_TRUE(contains(message, "cantilever.k_c_N_m is read only with cantilever.mode \"coupled\"")) << message;
+  config["parameters"].erase("cantilever.k_c_N_m");
+  config["parameters"]["curves.0.offset_m"] = {{"lower", -1e-9}, {"upper", 1e-9}};
+  message = config_error("offset_parameter", config);
+  EXPECT_TRUE(contains(message, "fitted with \"fit_offset\" on that curve")) << message;
 }
 
 // A bad value the configuration puts into the scene is reported at the scene

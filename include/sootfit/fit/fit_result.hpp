@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 namespace sootfit::fit {
 
@@ -89,6 +90,9 @@ struct FitResult {
   std::vector<FeatureComparison> features;
   std::vector<std::string> warnings;
   std::vector<Minimum> minima;           // multistart stages: distinct minima, best first
+  // The scene of each curve at the reported point, its aggregate file as an
+  // absolute path (the report writer makes it relative to the report folder).
+  std::vector<nlohmann::json> best_scenes;
   // One row per forward evaluation: the physical parameter values and the objective (chi-square).
   std::vector<std::vector<double>> history_parameters;
   std::vector<double> history_chi_square;

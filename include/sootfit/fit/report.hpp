@@ -7,6 +7,8 @@
 //   report.h5         curves, history, parameters and statistics (HDF5)
 //   fit.png           measured and fitted force of every curve, with residual panels
 //   convergence.png   chi-square of every forward evaluation (log scale)
+//   best_scene.json   the scene at the reported point (best_scene_<k>.json per
+//                     curve when the curves have different scenes)
 //
 // Every file is written to "<name>.tmp" beside its target and renamed onto it,
 // so an interrupted run never leaves a half-written file. Plots are made with
@@ -14,6 +16,7 @@
 // still written and the Markdown says why the plot is missing.
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "sootfit/fit/fit_result.hpp"
 
@@ -56,6 +59,11 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
 // The single writers, each atomic (temporary file + rename) and each throwing
 // std::runtime_error naming its file on failure. write_fit_report calls them.
 void write_report_hdf5(const std::string& path, const FitResult& result);
+// best_scene.json: the scene at the reported point, so that `sootfit simulate
+// best_scene.json` reproduces the fitted curve; best_scene_<k>.json per curve
+// instead when the curves have different scenes. Its aggregate file is given
+// relative to dir. Returns the files written.
+std::vector<std::string> write_best_scenes(const std::string& dir, const FitResult& result);
 void write_fit_plot(const std::string& png_path, const FitResult& result);
 void write_convergence_plot(const std::string& png_path, const FitResult& result);
 
