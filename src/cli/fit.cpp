@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "sootfit/fit/fitter.hpp"
+#include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/report.hpp"
 
 namespace sootfit::cli {
@@ -32,11 +33,20 @@ int run_fit_command(const FitCommandOptions& o) {
 
   const fit::FitStatistics& s = result.statistics;
   std::cout << "fit: " << s.method << ", " << s.n_evaluations << " forward runs, chi-square " << s.chi_square
-            << " (reduced " << s.reduced_chi_square << "), " << s.wall_seconds << " s\n";
+            << " (reduced " << s.reduced_chi_square << ", goodness-of-fit p " << fit::p_value_text(s.goodness_of_fit_p)
+            << "), " << s.wall_seconds << " s\n";
+  if (s.goodness_of_fit_p < fit::kGoodnessOfFitWarningP) {
+    std::cout << "fit: WARNING: the model does not describe the data to within the noise (p < "
+              << fit::kGoodnessOfFitWarningP << "); see the report's warnings\n";
+  }
   for (const fit::ParameterResult& p : result.parameters) {
-    std::cout << "  " << p.name << " = " << p.value;
-    if (p.identifiable && p.stderr_ == p.stderr_) std::cout << " +- " << p.stderr_;
-    if (!p.identifiable) std::cout << " (not identifiable from these data)";
+    std::cout << "  " << p.name << " = ";
+    if (p.identifiable) {
+      std::cout << p.value;
+      if (p.stderr_ == p.stderr_) std::cout << " +- " << p.stderr_;
+    } else {
+      std::cout << "n/a (not identifiable from these data; last value " << p.value << ")";
+    }
     std::cout << (p.unit.empty() ? "" : " " + p.unit) << "\n";
   }
   std::cout << "report: " << paths.markdown << "\n";

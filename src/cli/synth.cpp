@@ -4,6 +4,8 @@
 #include <iomanip>
 #include <iostream>
 
+#include <nlohmann/json.hpp>
+
 #include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/afm/experiment.hpp"
@@ -22,7 +24,17 @@ struct SynthOptions {
   double noise_N = 0.0;
   std::uint64_t seed = 1;
   std::string out = "curve.csv";
+  bool blind = false;     // leave the truth (scene values, noise, seed) out of the curve's header
+  std::string truth_out;  // write the truth to this JSON file
 };
+
+// The truth of a synthetic curve, for a blind test to be scored against.
+void write_truth(const SynthOptions& o, const std::vector<io::SceneOverride>& overrides) {
+  nlohmann::json set = nlohmann::json::object();
+  for (const io::SceneOverride& s : overrides) set[s.key] = s.value;
+  const nlohmann::json truth = {{"curve", o.out}, {"scene", o.scene}, {"set", set}, {"noise_N", o.noise_N}, {"seed", o.seed}};
+  write_file_atomic(o.truth_out, truth.dump(2) + "\n");
+}
 
 int run_synth(const SynthOptions& o) {
   if (!(o.noise_N >= 0.0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
@@ -44,7 +56,11 @@ int run_synth(const SynthOptions& o) {
   Random rng(o.seed);
   const double z0 = result.curve.front().base_z_m;
   write_file_atomic(o.out, [&](std::ostream& out) {
-    out << "# sootfit synth " << o.scene << settings << " --noise " << o.noise_N << " --seed " << o.seed << "\n";
+    if (o.blind) {
+      out << "# sootfit synth --blind: the scene, its values, the noise and the seed are not in this file\n";
+    } else {
+      out << "# sootfit synth " << o.scene << settings << " --noise " << o.noise_N << " --seed " << o.seed << "\n";
+    }
     out << "# displacement_m is the base (or prescribed tip) height relative to its start\n";
     // A quasi-static curve has no time axis: one row per equilibrium, and a
     // segment column, since its displacement turns at the lowest point.
@@ -63,6 +79,7 @@ int run_synth(const SynthOptions& o) {
       out << '\n';
     }
   });
+  if (!o.truth_out.empty()) write_truth(o, overrides);
   std::cout << "synth: " << result.curve.size() << " samples, noise " << o.noise_N << " N, written to " << o.out << "\n";
   return 0;
 }
@@ -76,6 +93,8 @@ Command add_synth(CLI::App& app) {
   sub->add_option("--set", o->sets, "Scene value to use: dotted.key=value (repeatable), e.g. the true parameters");
   sub->add_option("--noise", o->noise_N, "Standard deviation of the Gaussian noise added to the force, N");
   non_negative(sub->add_option("--seed", o->seed, "Seed of the noise"));
+  sub->add_flag("--blind", o->blind, "Leave the truth (scene, --set values, noise, seed) out of the curve's header");
+  sub->add_option("--truth-out", o->truth_out, "Write the truth (scene, --set values, noise_N, seed) to this JSON file");
   sub->add_option("-o,--out", o->out, "Output CSV (time_s,displacement_m,force_N; for a quasi-static scene displacement_m,force_N,segment)");
   return [sub, o]() { return sub->parsed() ? run_synth(*o) : -1; };
 }

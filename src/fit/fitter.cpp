@@ -194,7 +194,7 @@ void add_warnings(FitResult& out, const Objective& objective) {
     out.warnings.push_back(std::to_string(objective.failures()) + " forward runs became unstable and counted as failed fits");
   }
   if (std::isfinite(s.goodness_of_fit_p) && s.goodness_of_fit_p < kGoodnessOfFitWarningP) {
-    out.warnings.push_back("goodness of fit p = " + fmt(s.goodness_of_fit_p) + " (chi-square " + fmt(s.chi_square) +
+    out.warnings.push_back("goodness of fit p = " + p_value_text(s.goodness_of_fit_p) + " (chi-square " + fmt(s.chi_square) +
                            " for " + std::to_string(s.n_data - s.n_variables) +
                            " degrees of freedom): the model does not describe the data to within the noise; "
                            "this may be a false minimum, a wrong model or an underestimated noise level");

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 namespace sootfit::fit {
 
@@ -60,6 +61,15 @@ double regularized_gamma_q(double a, double x) {
 double chi_square_p_value(double chi_square, double dof) {
   if (!(dof > 0.0)) return std::numeric_limits<double>::quiet_NaN();
   return regularized_gamma_q(0.5 * dof, 0.5 * chi_square);
+}
+
+std::string p_value_text(double p) {
+  if (std::isnan(p)) return "unknown";
+  if (p == 0.0) return "< 1e-300";
+  std::ostringstream o;
+  o.precision(3);
+  o << p;
+  return o.str();
 }
 
 }  // namespace sootfit::fit

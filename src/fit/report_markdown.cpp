@@ -110,7 +110,7 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
   if (!result.config.empty()) md += "Configuration: " + code(result.config) + "\n\n";
   if (std::isfinite(s.goodness_of_fit_p) && s.goodness_of_fit_p < kGoodnessOfFitWarningP)
     md += "**The model does not describe the data to within the noise:** the goodness-of-fit p-value is " +
-          format(s.goodness_of_fit_p, std::chars_format::general, 3) + " (chi-square " + format(s.chi_square) +
+          p_value_text(s.goodness_of_fit_p) + " (chi-square " + format(s.chi_square) +
           " for " + std::to_string(s.n_data - s.n_variables) +
           " degrees of freedom). The values below are this model's best point, not a measurement the data "
           "support; see [[Warnings]].\n\n";
@@ -132,7 +132,7 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
       {"variables", count(s.n_variables)},
       {"chi-square", format(s.chi_square)},
       {"reduced chi-square", format(s.reduced_chi_square)},
-      {"goodness of fit p", format(s.goodness_of_fit_p, std::chars_format::general, 3) +
+      {"goodness of fit p", p_value_text(s.goodness_of_fit_p) +
                                 (s.goodness_of_fit_note.empty() ? "" : " (" + cell(s.goodness_of_fit_note) + ")")},
       {"standard errors", s.covariance_scaled ? "scaled by sqrt(reduced chi-square) = " +
                                                     format(std::sqrt(s.covariance_scale), std::chars_format::general, 4) +

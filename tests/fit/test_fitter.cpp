@@ -207,6 +207,24 @@ TEST_F(Fitter, SynthWritesTheSameCurve) {
   EXPECT_EQ(synth, ours);
 }
 
+// --blind keeps the truth out of the curve file (the same data rows, a header
+// without the values), and --truth-out writes it apart.
+TEST_F(Fitter, SynthBlindLeavesTheTruthOutOfTheCurve) {
+  const fs::path out = dir_ / "blind.csv", truth = dir_ / "truth.json";
+  const RunResult r = run_sootfit({"synth", kScene, "--set", "hamaker.tip.A_J=1.5e-18", "--noise", "1e-11", "--seed", "3",
+                                   "--blind", "--truth-out", truth.string(), "-o", out.string()},
+                                  dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = slurp(out);
+  EXPECT_EQ(text.find("1.5e-18"), std::string::npos) << text.substr(0, 300);
+  EXPECT_EQ(text.find("--seed"), std::string::npos);
+  EXPECT_NE(text.find("--blind"), std::string::npos);
+  const json t = json::parse(slurp(truth));
+  EXPECT_EQ(t["set"]["hamaker.tip.A_J"].get<double>(), 1.5e-18);
+  EXPECT_EQ(t["noise_N"].get<double>(), 1e-11);
+  EXPECT_EQ(t["seed"].get<int>(), 3);
+}
+
 // Recovery of the two Hamaker constants (started at x2 and x0.5) through each
 // optimiser family, with small budgets.
 TEST_F(Fitter, RecoversTwoParametersWithCeres) {
