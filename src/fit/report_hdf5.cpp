@@ -103,7 +103,8 @@ void flag_attribute(const Checker& check, hid_t object, const std::string& name,
 }
 
 Hid make_group(const Checker& check, hid_t parent, const std::string& name) {
-  return {check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Hid props(check(io::untimed_creation_list(H5P_GROUP_CREATE), "create group " + name), H5Pclose);
+  return {check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, props.get(), H5P_DEFAULT),
                 "create group " + name),
           H5Gclose};
 }
@@ -115,8 +116,9 @@ void write_dataset(const Checker& check, hid_t parent, const std::string& name, 
   const std::string what = "write dataset " + name;
   Hid space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), what),
             H5Sclose);
+  Hid props(check(io::untimed_creation_list(H5P_DATASET_CREATE), what), H5Pclose);
   Hid dataset(check(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                               H5P_DEFAULT, H5P_DEFAULT),
+                               props.get(), H5P_DEFAULT),
                     what),
               H5Dclose);
   if (H5Sget_simple_extent_npoints(space.get()) > 0 &&

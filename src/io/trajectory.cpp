@@ -68,7 +68,8 @@ void vl_string_attribute(const Checker& check, hid_t object, const char* name,
 }
 
 Hid make_group(const Checker& check, hid_t parent, const char* name) {
-  return {check(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Hid props(check(untimed_creation_list(H5P_GROUP_CREATE), std::string("create group ") + name), H5Pclose);
+  return {check(H5Gcreate2(parent, name, H5P_DEFAULT, props.get(), H5P_DEFAULT),
                 std::string("create group ") + name),
           H5Gclose};
 }
@@ -86,7 +87,7 @@ Hid make_series(const Checker& check, hid_t parent, const char* name, hid_t type
   const int rank = static_cast<int>(dims.size());
   const std::string what = std::string("create dataset ") + name;
   Hid space(check(H5Screate_simple(rank, dims.data(), max_dims.data()), what), H5Sclose);
-  Hid props(check(H5Pcreate(H5P_DATASET_CREATE), what), H5Pclose);
+  Hid props(check(untimed_creation_list(H5P_DATASET_CREATE), what), H5Pclose);
   if (H5Pset_chunk(props.get(), rank, chunk.data()) < 0) check.fail(what);
   return {check(H5Dcreate2(parent, name, type, space.get(), H5P_DEFAULT, props.get(), H5P_DEFAULT),
                 what),
@@ -100,8 +101,9 @@ void write_fixed(const Checker& check, hid_t parent, const char* name, hid_t fil
   const std::string what = std::string("write dataset ") + name;
   Hid space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), what),
             H5Sclose);
+  Hid props(check(untimed_creation_list(H5P_DATASET_CREATE), what), H5Pclose);
   Hid dataset(
-      check(H5Dcreate2(parent, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      check(H5Dcreate2(parent, name, file_type, space.get(), H5P_DEFAULT, props.get(), H5P_DEFAULT),
             what),
       H5Dclose);
   if (H5Sget_simple_extent_npoints(space.get()) > 0 &&
@@ -243,7 +245,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& h5_path, const TrajectoryI
     // HDF5 1.8 file format (superblock version 2), as H5MD recommends.
     Hid fapl(check(H5Pcreate(H5P_FILE_ACCESS), "create " + w.tmp_path), H5Pclose);
     H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18);
-    w.file = Hid(check(H5Fcreate(w.tmp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+    Hid fcpl(check(untimed_creation_list(H5P_FILE_CREATE), "create " + w.tmp_path), H5Pclose);  // the root group
+    w.file = Hid(check(H5Fcreate(w.tmp_path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()),
                        "create " + w.tmp_path),
                  H5Fclose);
     const hid_t root = w.file.get();

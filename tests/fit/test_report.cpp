@@ -1,3 +1,6 @@
+#include <chrono>
+#include <thread>
+
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -395,6 +398,16 @@ TEST_F(FitReport, IncompleteFitIsFlagged) {
 }
 
 // report.h5 reads back with the HDF5 library.
+// No object timestamps: the same result written twice, more than a second
+// apart (the stamps' unit), gives byte-identical report.h5 files.
+TEST_F(FitReport, Hdf5OfTheSameResultIsByteIdentical) {
+  const FitResult result = sample_result();
+  write_report_hdf5((dir_ / "first.h5").string(), result);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  write_report_hdf5((dir_ / "second.h5").string(), result);
+  EXPECT_EQ(slurp((dir_ / "first.h5").string()), slurp((dir_ / "second.h5").string()));
+}
+
 TEST_F(FitReport, Hdf5ReadsBack) {
   const FitResult result = sample_result();
   const ReportPaths paths = write_fit_report(dir_.string(), result);

@@ -1,3 +1,6 @@
+#include <chrono>
+#include <thread>
+
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <sys/stat.h>
@@ -132,6 +135,16 @@ class Trajectory : public ::testing::Test {
   const sootfit::test::ScratchDir scratch_{"trajectory"};
   const fs::path& dir_ = scratch_.path();
 };
+
+// HDF5 stamps objects with their creation time unless told not to: two
+// writes of the same frames, more than a second apart (the stamps' unit),
+// must give byte-identical files.
+TEST_F(Trajectory, IdenticalWritesGiveByteIdenticalFiles) {
+  const std::string first = write_sample("first.h5");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  const std::string second = write_sample("second.h5");
+  EXPECT_EQ(sootfit::test::slurp(first), sootfit::test::slurp(second));
+}
 
 // The H5MD groups, attributes and datasets hold exactly what was appended.
 TEST_F(Trajectory, H5mdFileHoldsWhatWasAppended) {

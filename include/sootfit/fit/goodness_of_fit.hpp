@@ -1,4 +1,6 @@
 #pragma once
+#include <string>
+
 // How well a model describes data, as a probability: the chi-square p-value.
 namespace sootfit::fit {
 
@@ -11,6 +13,10 @@ double regularized_gamma_q(double a, double x);
 // A small value says that residuals this large are unlikely if the model is
 // right and the noise level is the one assumed. NaN when dof <= 0.
 double chi_square_p_value(double chi_square, double dof);
+
+// The p-value for people: three significant digits, and "< 1e-300" where it
+// underflows to zero ("unknown" for NaN).
+std::string p_value_text(double p);
 
 // Below this p-value a report warns that the model does not describe the data
 // to within the noise.

@@ -39,6 +39,19 @@ class Hid {
   Closer closer_ = nullptr;
 };
 
+// A new creation property list of class H5P_FILE_CREATE (for the root
+// group), H5P_GROUP_CREATE or H5P_DATASET_CREATE that records no modification times (negative on
+// failure; the caller closes it). HDF5 stamps every object with its creation
+// time by default, so two identical runs would give files that differ there.
+inline hid_t untimed_creation_list(hid_t property_class) {
+  const hid_t list = H5Pcreate(property_class);
+  if (list >= 0 && H5Pset_obj_track_times(list, false) < 0) {
+    H5Pclose(list);
+    return -1;
+  }
+  return list;
+}
+
 // The most specific message on HDF5's error stack, on one line; for a failed
 // system call its head and the system's reason, e.g. "unable to open file: No
 // such file or directory" or "file write failed: No space left on device".
