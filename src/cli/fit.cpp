@@ -2,8 +2,10 @@
 // writes the report into the fit's folder.
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "commands.hpp"
+#include "sootfit/fit/fit_check.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/report.hpp"
@@ -17,10 +19,38 @@ struct FitCommandOptions {
   std::string out_dir;
   int threads = 0;
   bool quiet = false;
+  bool check = false;
 };
+
+std::string seconds_text(double s) {
+  std::ostringstream o;
+  o.precision(3);
+  if (s < 120.0) o << s << " s";
+  else if (s < 7200.0) o << s / 60.0 << " min";
+  else o << s / 3600.0 << " h";
+  return o.str();
+}
+
+// --check: one forward run per curve, the projected cost and the warnings; no report.
+int run_fit_check(const fit::FitConfig& config, const FitCommandOptions& o) {
+  const fit::FitCheck check = fit::check_fit(config, o.threads);
+  std::cout << "fit --check " << config.path << ": " << config.curves.size() << " curves, "
+            << config.parameters.size() << " parameters\n";
+  for (const fit::CurveCheck& c : check.curves) {
+    std::cout << "  " << c.file << ": one forward run " << seconds_text(c.wall_seconds) << " (" << c.steps
+              << " steps), " << 100.0 * c.outside_fraction << " % of the measured points beyond the model's axis, "
+              << c.breaks_before_tip << " necks broken before the tip arrives\n";
+  }
+  std::cout << "  budget: at most " << check.budget_runs << " forward runs (every stage's and the covariance's) on "
+            << check.threads << " threads: at most about " << seconds_text(check.projected_seconds) << "\n";
+  for (const std::string& w : check.warnings) std::cerr << "warning: " << w << "\n";
+  std::cout << (check.warnings.empty() ? "  no warnings\n" : "  " + std::to_string(check.warnings.size()) + " warnings (stderr)\n");
+  return 0;
+}
 
 int run_fit_command(const FitCommandOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
+  if (o.check) return run_fit_check(config, o);
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
   create_output_folder(dir);
   install_stop_handlers();
@@ -66,6 +96,9 @@ Command add_fit(CLI::App& app) {
   sub->add_option("-o,--out", o->out_dir, "Report folder (default: the configuration's folder)");
   sub->add_option("-j,--threads", o->threads, "Parallel forward runs (default: the configuration's, else all cores)");
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
+  sub->add_flag("--check", o->check,
+                "Read everything, run one forward run per curve, print the cost, the projected time of the whole fit "
+                "and warnings (axis range, necks breaking before the tip arrives, E_crit bounds); no report");
   sub->footer(
       "Writes report.md, report.json, report.h5, fit.png and convergence.png. Exit codes: 0 converged,\n"
       "2 bad input, 3 unstable simulation, 4 budget ran out before converging, 130 interrupted\n"

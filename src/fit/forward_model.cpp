@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/features.hpp"
@@ -159,33 +160,54 @@ afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& s
 }
 
 afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
-  return read_curve_scene(config_, curve_scene_document(config_, k, theta));
+  afm::Scene s = read_curve_scene(config_, curve_scene_document(config_, k, theta));
+  if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
+  if (s.quasi_static && curves_[k].spec.axis == AxisMapping::Time) {
+    throw InputError(config_.path, "curve " + curves_[k].spec.file,
+                     "the scene's quasi-static protocol has no time axis: map the curve on \"axis\": \"displacement\"");
+  }
+  return s;
 }
 
 ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop) const {
-  const PreparedCurve& c = curves_[k];
   const afm::Scene s = scene(k, theta);
-  if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
-  if (s.quasi_static && c.spec.axis == AxisMapping::Time) {
-    throw InputError(config_.path, "curve " + c.spec.file,
-                     "the scene's quasi-static protocol has no time axis: map the curve on \"axis\": \"displacement\"");
-  }
   afm::Experiment experiment(s);
   afm::RunOptions options;
   options.stop = stop;
   const afm::ExperimentResult run = experiment.run(options);
   if (!run.complete) throw Interrupted();
+  return model_curve(k, theta, run);
+}
+
+ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const {
+  const PreparedCurve& c = curves_[k];
   const SimulatedAxis sim = ascending(simulated_axis(run.curve, c.spec));
   const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
   ModelCurve model;
+  model.axis_min = sim.axis.front();
+  model.axis_max = sim.axis.back();
+  std::size_t outside = 0;
   for (double x : c.axis) {
     const double at = c.spec.axis == AxisMapping::Time ? x : x + offset;
     model.force_N.push_back(interpolate(sim.axis, sim.force_N, at));
+    outside += at < model.axis_min || at > model.axis_max;
   }
+  model.outside_fraction = c.axis.empty() ? 0.0 : static_cast<double>(outside) / static_cast<double>(c.axis.size());
   if (config_.residual.kind == ResidualKind::Features) {
     model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N, c.spec.axis);
   }
   return model;
+}
+
+std::string axis_range_warning(const PreparedCurve& curve, const ModelCurve& model, double tolerated) {
+  if (!(model.outside_fraction > tolerated)) return "";
+  std::ostringstream o;
+  o.precision(4);
+  o << curve.spec.file << ": " << 100.0 * model.outside_fraction << " % of the measured points lie beyond the model's "
+    << curve.axis_label << " range [" << model.axis_min << ", " << model.axis_max
+    << "] (measured axis mapped onto the model's); they are compared with the model's end force, which tells nothing: "
+       "extend the scene's protocol, or cut the curve";
+  return o.str();
 }
 
 Eigen::VectorXd ForwardModel::residuals(std::size_t k, const ModelCurve& model) const {

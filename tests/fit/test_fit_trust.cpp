@@ -26,6 +26,7 @@
 #include "sootfit/fit/report.hpp"
 #include "sootfit/io/scene_reader.hpp"
 #include "../support/scratch.hpp"
+#include "../support/subprocess.hpp"
 #include "../support/synthetic_curve.hpp"
 
 namespace {
@@ -195,6 +196,36 @@ TEST_F(FitTrust, CurvesWithDifferentScenesGetOneBestSceneEach) {
   fs::create_directories(folder);
   const std::vector<std::string> written = fit::write_best_scenes(folder.string(), r);
   EXPECT_EQ(written, (std::vector<std::string>{(folder / "best_scene_0.json").string(), (folder / "best_scene_1.json").string()}));
+}
+
+// fit --check on a configuration with two defects: the scene's retract is
+// cut short (final height 59 nm instead of 62 nm), so the measured curve
+// runs on beyond the model's time range; and the dimer starts 0.2 nm apart
+// with necks resting at touching, storing 1/2 k d^2 = 2e-20 J (k = 1 N/m),
+// above the E_crit lower bound of 1e-21 J. Both are named; the cost line
+// gives the budget; nothing is written.
+TEST_F(FitTrust, CheckExplainsTheCostAndWarnsBeforeTheFitRuns) {
+  const fs::path folder = scratch_->path() / "check";
+  fs::create_directories(folder);
+  test::write_text(folder / "dimer_gap.xyz", "x,y,z\n0,0,1\n0,0,3.0142857142857143\n");
+  const json config = {
+      {"scene", kSource + "/data/scenes/recovery_dimer.json"},
+      {"scene_overrides",
+       {{"aggregate.file", (folder / "dimer_gap.xyz").string()}, {"necks.rest_length", "touching"},
+        {"protocol.final_height_m", 5.9e-8}}},
+      {"curves", json::array({{{"file", kSource + "/data/curves/recovery_dimer_pull.csv"}, {"axis", "time"}, {"noise_N", kNoise}}})},
+      {"residual", {{"kind", "pointwise"}}},
+      {"parameters", {{"necks.e_crit.value_J", {{"initial", 2.5e-19}, {"lower", 1e-21}, {"upper", 1e-18}}}}},
+      {"optimizer", {{"pipeline", json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 50}}})}}}};
+  test::write_text(folder / "fit.json", config.dump(2));
+  const test::RunResult r = test::run_sootfit({"fit", "--check", (folder / "fit.json").string()}, folder);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("budget: at most 54 forward runs"), std::string::npos) << r.out;  // 1 + 50 + 2*1 + 1
+  EXPECT_NE(r.err.find("beyond the model's time_s range"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("lower bound of necks.e_crit.value_J (1e-21 J) lies below the largest initial neck energy (2e-20 J)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(folder / "report.json"));
 }
 
 }  // namespace

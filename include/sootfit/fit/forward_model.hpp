@@ -40,7 +40,15 @@ struct PreparedCurve {
 struct ModelCurve {
   std::vector<double> force_N;  // at the measured axis points
   std::map<std::string, double> features;
+  // The simulated axis range, and the share of measured points beyond it
+  // (compared with the model's end force, which carries no information).
+  double axis_min = 0.0, axis_max = 0.0;
+  double outside_fraction = 0.0;
 };
+
+// The warning for a model curve whose axis does not cover the measured one
+// (empty when at most `tolerated` of the points lie beyond it).
+std::string axis_range_warning(const PreparedCurve& curve, const ModelCurve& model, double tolerated = 0.01);
 
 // Noise level of a curve from the spread of its point-to-point differences
 // (median absolute deviation, robust to the jumps of ruptures):
@@ -70,11 +78,14 @@ class ForwardModel {
   const ParameterSet& parameters() const { return config_.parameters; }
   const FitConfig& config() const { return config_; }
 
-  // Scene of curve k at the physical parameter values theta.
+  // Scene of curve k at the physical parameter values theta; InputError when
+  // it has no tip, or a quasi-static protocol for a curve on a time axis.
   afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta) const;
   // Runs curve k's simulation at theta. Throws InstabilityError if it blows
   // up, and Interrupted when `stop` is set during the run.
   ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr) const;
+  // The model curve of a finished run of curve k's scene at theta.
+  ModelCurve model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const;
   // Residuals of curve k: (model - measured) / sigma, pointwise or per feature.
   Eigen::VectorXd residuals(std::size_t k, const ModelCurve& model) const;
 
