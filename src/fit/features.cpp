@@ -58,20 +58,6 @@ double pull_integral(const std::vector<double>& x, const std::vector<double>& f)
   return sum;
 }
 
-// Axis span from the first pulling point to the last one pulling harder than the threshold.
-double detachment_span(const std::vector<double>& x, const std::vector<double>& f, double threshold) {
-  double first = 0.0, last = 0.0;
-  bool pulling = false;
-  for (std::size_t i = 0; i < f.size(); ++i) {
-    if (!pulling && f[i] < 0.0) {
-      pulling = true;
-      first = last = x[i];
-    }
-    if (pulling && -f[i] > threshold) last = x[i];
-  }
-  return std::abs(last - first);
-}
-
 }  // namespace
 
 const std::vector<std::string>& feature_names(AxisMapping axis) {
@@ -87,6 +73,31 @@ std::string feature_name_on(AxisMapping axis, const std::string& name) {
   return "";
 }
 
+FeatureMarks feature_marks(const std::vector<double>& f, double threshold) {
+  FeatureMarks m;
+  const std::size_t n = f.size();
+  std::size_t low = 0;  // index of the running minimum since the last rupture
+  for (std::size_t i = 1; i < n; ++i) {
+    if (f[i] < f[low]) low = i;
+    if (f[low] < -threshold && f[i] - f[low] > threshold) {
+      std::size_t top = i;
+      while (top + 1 < n && f[top + 1] >= f[top]) ++top;
+      m.ruptures.push_back({low, top});
+      low = top;
+      i = top;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (f[i] < f[m.max_pull]) m.max_pull = i;
+    if (!m.pulls && f[i] < 0.0) {
+      m.pulls = true;
+      m.detachment_first = m.detachment_last = i;
+    }
+    if (m.pulls && -f[i] > threshold) m.detachment_last = i;
+  }
+  return m;
+}
+
 std::map<std::string, double> curve_features(const std::vector<double>& x, const std::vector<double>& f,
                                              double threshold, AxisMapping mapping) {
   std::map<std::string, double> out;
@@ -94,26 +105,18 @@ std::map<std::string, double> curve_features(const std::vector<double>& x, const
   out["max_compression_force_N"] = n ? std::max(0.0, *std::max_element(f.begin(), f.end())) : 0.0;
   out["max_pull_force_N"] = n ? std::max(0.0, -*std::min_element(f.begin(), f.end())) : 0.0;
 
-  int ruptures = 0;
+  // A rupture is the full rise from its pulling minimum to the next top.
+  const FeatureMarks marks = feature_marks(f, threshold);
   double drop_sum = 0.0;
-  std::size_t low = 0;  // index of the running minimum since the last rupture
-  for (std::size_t i = 1; i < n; ++i) {
-    if (f[i] < f[low]) low = i;
-    if (f[low] < -threshold && f[i] - f[low] > threshold) {
-      std::size_t top = i;
-      while (top + 1 < n && f[top + 1] >= f[top]) ++top;
-      ++ruptures;
-      drop_sum += f[top] - f[low];
-      low = top;
-      i = top;
-    }
-  }
+  for (const FeatureMarks::Rupture& r : marks.ruptures) drop_sum += f[r.top] - f[r.low];
+  const int ruptures = static_cast<int>(marks.ruptures.size());
   out["rupture_count"] = ruptures;
   out["mean_rupture_drop_N"] = ruptures ? drop_sum / ruptures : 0.0;
 
   // One computation on either axis; the names say what it holds there.
   out[feature_name_on(mapping, "work_of_detachment_J")] = pull_integral(x, f);
-  out[feature_name_on(mapping, "detachment_distance_m")] = detachment_span(x, f, threshold);
+  out[feature_name_on(mapping, "detachment_distance_m")] =
+      marks.pulls ? std::abs(x[marks.detachment_last] - x[marks.detachment_first]) : 0.0;
   return out;
 }
 

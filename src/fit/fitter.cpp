@@ -241,6 +241,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
       interrupted = true;
       break;
     }
+    out.stages.push_back({stage.method == "multistart" ? "multistart (" + stage.local + ")" : stage.method, objective.evaluations()});
     StageResult r;
     if (stage.method == "multistart") {
       MultistartResult m = run_multistart_stage(objective, stage, config.residual, u);
@@ -263,6 +264,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   // The reported point; the covariance below records more evaluations.
   const Evaluation best = objective.best();
   u = best.scaled;
+  out.reported_evaluation = objective.best_index();
 
   FitStatistics& s = out.statistics;
   s.n_data = static_cast<long>(objective.residual_count());
@@ -273,6 +275,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
 
   std::optional<CovarianceResult> cov;
   if (config.covariance && !interrupted) {
+    out.stages.push_back({"covariance", objective.evaluations()});
     cov = covariance_at(objective, u, step);
     for (const std::string& w : cov->warnings) out.warnings.push_back(w);
     if (config.scale_covariance && std::isfinite(s.reduced_chi_square)) {
@@ -284,6 +287,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
   if (cov && config.profile_intervals && !objective.stop_requested()) {
     s.intervals = "profile";
+    out.stages.push_back({"profile", objective.evaluations()});
     ProfileSpec spec;
     spec.threshold = 3.84 * (s.covariance_scaled ? s.covariance_scale : 1.0);
     spec.relative_step = step;

@@ -184,6 +184,7 @@ ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta
   const SimulatedAxis sim = ascending(simulated_axis(run.curve, c.spec));
   const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
   ModelCurve model;
+  model.offset_m = c.spec.axis == AxisMapping::Time ? 0.0 : offset;
   model.axis_min = sim.axis.front();
   model.axis_max = sim.axis.back();
   std::size_t outside = 0;
@@ -237,6 +238,13 @@ CurveComparison ForwardModel::comparison(std::size_t k, const ModelCurve& model)
   for (std::size_t i = 0; i < c.axis.size(); ++i) out.residual.push_back((model.force_N[i] - c.force_N[i]) / c.sigma_N);
   out.sigma_N = c.sigma_N;
   out.sigma_estimated = c.sigma_estimated;
+  out.covered_from = model.axis_min - model.offset_m;
+  out.covered_to = model.axis_max - model.offset_m;
+  if (config_.residual.kind == ResidualKind::Features) {
+    out.features = true;
+    out.measured_marks = feature_marks(c.force_N, c.rupture_threshold_N);
+    out.fitted_marks = feature_marks(model.force_N, c.rupture_threshold_N);
+  }
   return out;
 }
 

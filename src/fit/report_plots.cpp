@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "sootfit/core/atomic_file.hpp"
+#include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/report.hpp"
 
 namespace sootfit::fit {
@@ -215,6 +216,50 @@ std::string incomplete_line(const FitResult& result) {
   return result.statistics.complete ? "" : ".\"\\n\".'INCOMPLETE: best point so far'";
 }
 
+// Grey boxes over the measured axis the model does not cover (its end force
+// is compared there), with a label.
+std::string uncovered_shading(const CurveComparison& c, double factor, double lo, double hi) {
+  std::string out;
+  int tag = 20;
+  const auto box = [&](double from, double to) {
+    if (!(to > from)) return;
+    out += "set object " + std::to_string(tag) + " rect from " + data(from) + ", graph 0 to " + data(to) +
+           ", graph 1 fc rgb '#e8e8e8' fs solid 1.0 noborder behind\n";
+    out += "set label " + std::to_string(tag) + " 'not simulated' at " + data(0.5 * (from + to)) +
+           ", graph 0.05 center font ',9' tc rgb '#777777'\n";
+    ++tag;
+  };
+  if (std::isfinite(c.covered_from)) box(lo, std::min(hi, c.covered_from * factor));
+  if (std::isfinite(c.covered_to)) box(std::max(lo, c.covered_to * factor), hi);
+  return out;
+}
+
+// The feature marks of a features fit: one row per mark, "x force_nN kind"
+// with kind 0 = measured rupture, 1 = fitted rupture, 2 = measured
+// detachment end points. Returns false when there is nothing to mark.
+bool write_marks(const std::string& path, const CurveComparison& c, double factor) {
+  std::string rows;
+  const auto mark = [&](const std::vector<double>& force, std::size_t i, int kind) {
+    if (i < c.axis.size()) rows += data(c.axis[i] * factor) + ' ' + data(force[i] * 1e9) + ' ' + std::to_string(kind) + '\n';
+  };
+  for (const FeatureMarks::Rupture& r : c.measured_marks.ruptures) mark(c.measured_N, r.low, 0);
+  for (const FeatureMarks::Rupture& r : c.fitted_marks.ruptures) mark(c.fitted_N, r.low, 1);
+  if (c.measured_marks.pulls) {
+    mark(c.measured_N, c.measured_marks.detachment_first, 2);
+    mark(c.measured_N, c.measured_marks.detachment_last, 2);
+  }
+  if (rows.empty()) return false;
+  write_text(path, rows);
+  return true;
+}
+
+std::string feature_plot(const std::string& marks_path) {
+  return ", \\\n     " + gp_string(marks_path) +
+         " using 1:($3 == 0 ? $2 : 1/0) with points pt 9 ps 1.6 lc rgb '#1f77b4' title 'measured rupture', \\\n"
+         "     '' using 1:($3 == 1 ? $2 : 1/0) with points pt 8 ps 1.6 lw 2 lc rgb '#d62728' title 'fitted rupture', \\\n"
+         "     '' using 1:($3 == 2 ? $2 : 1/0) with impulses dt 2 lc rgb '#2ca02c' title 'detachment (measured)'";
+}
+
 // Layout of fit.png, in pixels from the top.
 constexpr int kWidth = 1000;
 constexpr int kTitle = 50;  // the figure's title (one line more when incomplete)
@@ -245,7 +290,8 @@ void write_fit_plot(const std::string& png_path, const FitResult& result) {
   if (!result.config.empty()) heading += ": " + fs::path(result.config).filename().string();
   gp << "set multiplot title " << gp_string(heading) << ".'   ('.chi2." << gp_string(" = ") << "."
      << gp_string(label_number(result.statistics.chi_square) + ", reduced " +
-                  label_number(result.statistics.reduced_chi_square) + ")")
+                  label_number(result.statistics.reduced_chi_square) + ", p " +
+                  p_value_text(result.statistics.goodness_of_fit_p) + ")")
      << incomplete_line(result) << " noenhanced font ',13'\n"
      << "set lmargin at screen 0.1\nset rmargin at screen 0.97\n";
 
@@ -282,16 +328,20 @@ void write_fit_plot(const std::string& png_path, const FitResult& result) {
        << " at screen 0.1, screen " << screen_y(top - 12) << " left noenhanced font ',12'\n"
        << "set tmargin at screen " << screen_y(top) << "\n"
        << "set bmargin at screen " << screen_y(top + kMain) << "\n"
-       << "set key at screen 0.97, screen " << screen_y(top - 2)
-       << " right bottom horizontal samplen 2 noenhanced\n"
+       << "set key inside top right vertical samplen 2 width 1 opaque box noenhanced\n"
        << "set format x ''\nunset xlabel\nset format y '%g'\n"
        << "set ylabel 'force (nN)'\nset autoscale y\n";
+    const std::string marks_path = scratch.file("marks" + std::to_string(k) + ".dat");
+    const bool marked = c.features && write_marks(marks_path, c, axis.factor);
     if (plottable)
       gp << "set xrange [" << data(lo) << ":" << data(hi) << "]\n"
+         << uncovered_shading(c, axis.factor, lo, hi)
          << "set offsets 0, 0, graph 0.05, graph 0.05\n"
          << "plot " << gp_string(data_path)
          << " using 1:2 with points pt 7 ps 0.5 lc rgb '#1f77b4' title 'measured', \\\n"
-         << "     '' using 1:3 with lines lw 2 lc rgb '#d62728' title 'fitted'\n";
+         << "     '' using 1:3 with lines lw 2 lc rgb '#d62728' title 'fitted'"
+         << (marked ? feature_plot(marks_path) : "") << "\n"
+         << "unset object\n";
     else
       gp << "set xrange [0:1]\nset yrange [0:1]\nunset key\n"
          << "set label 2 'no finite data points' at graph 0.5, graph 0.5 center\n"
@@ -334,14 +384,36 @@ void write_convergence_plot(const std::string& png_path, const FitResult& result
   if (!std::isfinite(best))
     throw std::runtime_error("no evaluation has a positive, finite chi-square to plot");
 
+  // The point the report gives (with a robust loss, or after profile runs
+  // that went lower, it is not the lowest chi-square of the history).
+  const long reported = result.reported_evaluation;
+  if (reported >= 0 && static_cast<std::size_t>(reported) < chi2.size() && std::isfinite(chi2[static_cast<std::size_t>(reported)]) &&
+      chi2[static_cast<std::size_t>(reported)] > 0.0) {
+    best = chi2[static_cast<std::size_t>(reported)];
+    best_at = static_cast<std::size_t>(reported) + 1;
+  }
+
   ScratchFolder scratch;
   const std::string data_path = scratch.file("history.dat");
   write_text(data_path, rows);
   const std::string png_tmp = png_path + ".tmp";
   const double y_lo = best / 1.5, y_hi = worst * 1.5;
+  // Each stage starts at a dotted line, its name at the top.
+  std::string stage_marks;
+  int tag = 10;
+  for (const FitResult::Stage& stage : result.stages) {
+    const std::string x = data(static_cast<double>(stage.first_evaluation) + 0.5);
+    stage_marks += "set arrow " + std::to_string(tag) + " from " + x + ", graph 0 to " + x +
+                   ", graph 1 nohead dt 3 lc rgb '#888888'\n";
+    // A stage starting near the right edge is named to the left of its line.
+    const bool late = static_cast<double>(stage.first_evaluation) > 0.8 * static_cast<double>(chi2.size());
+    stage_marks += "set label " + std::to_string(tag) + " " + gp_string(stage.name) + " at " + x + ", graph 0.97 " +
+                   (late ? "right offset -0.4, 0" : "left offset 0.4, 0") + " font ',10' noenhanced\n";
+    ++tag;
+  }
   std::ostringstream gp;
   gp << preamble(png_tmp, 1000, 600) << "set title 'Convergence: '.chi2."
-     << gp_string(" of each forward evaluation; best " + label_number(best, 5) + " at evaluation " +
+     << gp_string(" of each forward evaluation; reported point " + label_number(best, 5) + " at evaluation " +
                   std::to_string(best_at) + " of " + std::to_string(chi2.size()))
      << incomplete_line(result) << " noenhanced font ',13'\n"
      << "set xlabel 'forward evaluation'\n"
@@ -350,11 +422,11 @@ void write_convergence_plot(const std::string& png_path, const FitResult& result
      << log_tics(y_lo, y_hi) << "set xrange ["
      << (chi2.size() > 1 ? "1:" + std::to_string(chi2.size()) : "0:2") << "]\n"
      << "set yrange [" << data(y_lo) << ":" << data(y_hi) << "]\n"
-     << "set key top right box opaque noenhanced\n"
+     << "set key bottom left box opaque noenhanced\n" << stage_marks
      << "plot " << gp_string(data_path)
      << " using 1:2 with points pt 7 ps 0.6 lc rgb '#1f77b4' title 'each evaluation', \\\n"
      << "     '' using 1:3 with steps lw 2 lc rgb '#d62728' title 'best so far', \\\n"
-     << "     '-' using 1:2 with points pt 6 ps 2 lw 2 lc rgb '#000000' title 'best'\n"
+     << "     '-' using 1:2 with points pt 6 ps 2 lw 2 lc rgb '#000000' title 'reported point'\n"
      << best_at << ' ' << data(best) << "\ne\n";
   run_gnuplot(scratch, gp.str(), png_tmp, png_path);
 }

@@ -129,6 +129,13 @@ TEST_F(FitTrust, MultistartFindsTheBetterMinimumAndListsTheOthers) {
   EXPECT_LT(r.statistics.chi_square, 13500.0);
   EXPECT_GT(r.statistics.goodness_of_fit_p, fit::kGoodnessOfFitWarningP);
   EXPECT_EQ(report_json(r)["minima"].size(), r.minima.size());
+  // convergence.png marks the stages and the reported point, which is the
+  // evaluation whose chi-square the report gives.
+  ASSERT_GE(r.stages.size(), 2u);
+  EXPECT_EQ(r.stages[0].name, "multistart (ceres)");
+  EXPECT_EQ(r.stages[1].name, "covariance");
+  ASSERT_GE(r.reported_evaluation, 0);
+  EXPECT_EQ(r.history_chi_square[static_cast<std::size_t>(r.reported_evaluation)], r.statistics.chi_square);
 }
 
 // lmfit's scale_covar: the standard errors with scaling are those without,

@@ -724,6 +724,24 @@ TEST_F(Fitter, FeaturesOfAHandMadeSawtooth) {
   EXPECT_NEAR(features.at("detachment_distance_m"), 10e-9, 1e-21);
 }
 
+// The marks fit.png draws on the same sawtooth: the ruptures rise from the
+// minima at indices 5 (-1.0 nN, to -0.4 at 7), 9 (-0.8, to -0.3 at 10) and
+// 12 (-0.6, to 0 at 13 and on the flat to 14); the strongest pull is at 5; the detachment runs from
+// the first pulling point (2) to the last beyond the threshold (12).
+TEST_F(Fitter, FeatureMarksOfAHandMadeSawtooth) {
+  const fit::FeatureMarks m = fit::feature_marks(hand_made_sawtooth(1e-9).force_N, 0.1e-9);
+  ASSERT_EQ(m.ruptures.size(), 3u);
+  const std::size_t lows[] = {5, 9, 12}, tops[] = {7, 10, 14};
+  for (std::size_t r = 0; r < 3; ++r) {
+    EXPECT_EQ(m.ruptures[r].low, lows[r]) << r;
+    EXPECT_EQ(m.ruptures[r].top, tops[r]) << r;
+  }
+  EXPECT_EQ(m.max_pull, 5u);
+  EXPECT_TRUE(m.pulls);
+  EXPECT_EQ(m.detachment_first, 2u);
+  EXPECT_EQ(m.detachment_last, 12u);
+}
+
 // The same sawtooth sampled every 1 ns on a time axis: the same computation,
 // so the same numbers, but the integral of the pull over time is an impulse
 // (6.35e-18 N s) and the span a duration (10 ns), and the names say so; the

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sootfit/fit/fit_config.hpp"
+#include "sootfit/fit/fit_result.hpp"
 
 namespace sootfit::fit {
 
@@ -29,6 +30,9 @@ std::string feature_name_on(AxisMapping axis, const std::string& name);
 // `threshold_N`; its size is the full rise. The keys are feature_names(mapping).
 std::map<std::string, double> curve_features(const std::vector<double>& axis, const std::vector<double>& force_N,
                                              double threshold_N, AxisMapping mapping);
+
+// Where the features lie on a curve (FeatureMarks, fit_result.hpp).
+FeatureMarks feature_marks(const std::vector<double>& force_N, double threshold_N);
 
 // Default scale of a feature's residual given its measured value and the noise level.
 double default_feature_sigma(const std::string& name, double measured, double noise_N);

@@ -60,6 +60,19 @@ struct FitStatistics {
   bool complete = true;        // false: interrupted or out of budget, best point so far
 };
 
+// Where the features lie on a curve (indices into it), for plots: the pulling
+// minimum before each rupture and the top it rises to, the strongest pull,
+// and the detachment span.
+struct FeatureMarks {
+  struct Rupture {
+    std::size_t low, top;
+  };
+  std::vector<Rupture> ruptures;
+  std::size_t max_pull = 0;
+  bool pulls = false;  // some point pulls (f < 0): the span below is defined
+  std::size_t detachment_first = 0, detachment_last = 0;
+};
+
 // One measured curve against the fitted model, on the residual's grid.
 struct CurveComparison {
   std::string name;            // the curve file
@@ -70,6 +83,12 @@ struct CurveComparison {
   std::vector<double> residual;  // (fitted - measured) / sigma
   double sigma_N = kUnknown;     // noise level used
   bool sigma_estimated = false;
+  // The part of the measured axis the model's run covers (beyond it the
+  // model's end force is compared, which tells nothing).
+  double covered_from = kUnknown, covered_to = kUnknown;
+  // A features fit: where the features lie on the measured and fitted curves.
+  bool features = false;
+  FeatureMarks measured_marks, fitted_marks;
 };
 
 // Features of a curve (feature residual): measured and fitted, with scales.
@@ -93,6 +112,14 @@ struct FitResult {
   // The scene of each curve at the reported point, its aggregate file as an
   // absolute path (the report writer makes it relative to the report folder).
   std::vector<nlohmann::json> best_scenes;
+  // The stages in evaluation order: each one's name and its first evaluation
+  // (0-based index into the history); the covariance and profile runs count as stages.
+  struct Stage {
+    std::string name;
+    long first_evaluation = 0;
+  };
+  std::vector<Stage> stages;
+  long reported_evaluation = -1;   // the history index of the reported point
   // One row per forward evaluation: the physical parameter values and the objective (chi-square).
   std::vector<std::vector<double>> history_parameters;
   std::vector<double> history_chi_square;

@@ -43,6 +43,7 @@ struct ModelCurve {
   // The simulated axis range, and the share of measured points beyond it
   // (compared with the model's end force, which carries no information).
   double axis_min = 0.0, axis_max = 0.0;
+  double offset_m = 0.0;  // measured displacement + offset = simulated (0 on a time axis)
   double outside_fraction = 0.0;
 };
 

@@ -56,6 +56,7 @@ class Objective {
   const std::vector<Evaluation>& history() const { return history_; }
   // The best point so far (lowest cost, first in record order on ties).
   const Evaluation& best() const { return history_[best_]; }
+  long best_index() const { return static_cast<long>(best_); }
   // The best point among the evaluations recorded from index `first` on
   // (one local fit of a multistart or a profile); the overall best when none.
   const Evaluation& best_since(long first) const;
