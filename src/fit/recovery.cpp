@@ -110,6 +110,9 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
       break;
     }
     FitConfig c = config;
+    // The noise added is known: coverage is judged on the errors it implies,
+    // not on errors rescaled by each fit's reduced chi-square.
+    c.scale_covariance = false;
     for (std::size_t k = 0; k < c.curves.size(); ++k) {
       const CurveSceneDocument doc = truth_document(config, k, truth, options.finer_dt_factor);
       CurveSpec& spec = c.curves[k];
