@@ -72,13 +72,15 @@ nlohmann::json run_summary(const afm::Scene& scene, const afm::Experiment& exper
   j["particles"] = sim.state().size();
   j["radius_m"] = scene.dem.particles.radius_m;
   j["necks"] = {{"candidates", scene.neck_summary.candidates},
-                {"dropped_loop_closing", scene.neck_summary.dropped_loop_closing},
+                {"selection", scene.neck_summary.from_list ? "list" : "forest"},
                 {"kept", scene.neck_summary.kept},
                 {"rest_length", scene.dem.necks ? nlohmann::json(scene.neck_summary.rest_length) : nlohmann::json()},
                 {"max_initial_energy_J", scene.neck_summary.max_initial_energy_J},
                 {"overstressed_at_start", scene.neck_summary.overstressed_at_start},
                 {"broken", result.breaks.size()},
                 {"intact", sim.necks() ? sim.necks()->necks().size() : 0}};
+  // Only a forest selection drops loop-closing pairs; an explicit list keeps what it names.
+  if (!scene.neck_summary.from_list) j["necks"]["dropped_loop_closing"] = scene.neck_summary.dropped_loop_closing;
   j["wall_seconds"] = result.wall_seconds;
   j["particle_steps_per_second"] =
       result.wall_seconds > 0 ? static_cast<double>(result.steps_done * sim.state().size()) / result.wall_seconds : 0.0;

@@ -145,6 +145,8 @@ dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, d
     }
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    summary.from_list = true;
+    summary.dropped_loop_closing = 0;
   } else {
     const double fraction = block.number_or("keep_fraction", 1.0, Range::fraction());
     const auto seed = static_cast<std::uint64_t>(block.integer_or("selection_seed", static_cast<std::int64_t>(scene_seed), 0, INT64_MAX));

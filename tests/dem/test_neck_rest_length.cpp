@@ -171,6 +171,24 @@ TEST_F(NeckRestLengthScene, SummaryReportsTheLargestInitialNeckEnergy) {
   }
 }
 
+// An explicit necks.list keeps exactly the pairs it names: summary.json then
+// reports the selection and no dropped loop-closing pairs (there are none to
+// drop), while a forest selection reports its count (0 here: no loop).
+TEST_F(NeckRestLengthScene, AnExplicitListReportsNoDroppedLoopClosingPairs) {
+  nlohmann::json listed = scene("");
+  listed["necks"]["list"] = {{0, 1}, {0, 2}};
+  for (const nlohmann::json& s : {listed, scene("")}) {
+    const afm::Scene sc = read(s);
+    afm::Experiment experiment(sc);
+    const afm::ExperimentResult result = experiment.run();
+    const nlohmann::json necks = io::run_summary(sc, experiment, result)["necks"];
+    const bool list = s["necks"].contains("list");
+    EXPECT_EQ(necks["selection"], list ? "list" : "forest");
+    EXPECT_EQ(necks.contains("dropped_loop_closing"), !list);
+    EXPECT_EQ(necks["kept"], 2);
+  }
+}
+
 // E_crit = 1e-20 J, as a constant or as normal draws (stddev 1e-21 J), lies
 // below the gapped neck's 1.25e-14 J at rest length 2R and above the touching
 // neck's ~0: one of the two necks would break with no load. As created, none.

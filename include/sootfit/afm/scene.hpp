@@ -19,6 +19,7 @@ struct NeckSummary {
   int dropped_loop_closing = 0;  // left out to keep a spanning forest
   int in_forest = 0;             // necks of the spanning forest
   int kept = 0;                  // after the fraction or list selection
+  bool from_list = false;        // necks.list chose them: no pair was dropped to keep a forest
   std::string rest_length;       // necks.rest_length: "as_created" or "touching"
   double max_initial_energy_J = 0.0;  // largest stored energy of a kept neck at the start
   int overstressed_at_start = 0;      // kept necks whose E_crit is at most their initial energy
