@@ -124,7 +124,20 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
     FitOptions fo;
     fo.threads = options.threads;
     fo.stop = options.stop;
-    const FitResult r = run_fit(c, fo);
+    // A failure names the seed, so that it can be reproduced alone.
+    const std::string which = "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds);
+    FitResult r;
+    try {
+      r = run_fit(c, fo);
+    } catch (const InputError& e) {
+      throw InputError(e.file(), e.where(), e.problem() + " (recovery " + which + ")");
+    } catch (const InstabilityError& e) {
+      throw InstabilityError(which + ": " + e.what());
+    }
+    if (!r.statistics.complete && !(options.stop && options.stop->load())) {
+      out.warnings.push_back(which + ": the fit ran out of budget before converging (" + r.statistics.termination +
+                             "); its values count as they are");
+    }
     out.seeds = seed;
     out.evaluations.push_back(r.statistics.n_evaluations);
     out.wall_seconds.push_back(r.statistics.wall_seconds);

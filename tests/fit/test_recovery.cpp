@@ -103,3 +103,20 @@ TEST(Recovery, UnrecoverableParameterIsReportedAsSuch) {
   EXPECT_TRUE(j["parameters"]["tip.contact.rolling.mu"]["mean_fitted"].is_null());
   EXPECT_FALSE(j["parameters"]["tip.contact.rolling.mu"]["recoverable"].get<bool>());
 }
+
+// A seed whose fit runs out of budget is named, so that it can be run alone.
+TEST(Recovery, ASeedOutOfBudgetIsNamed) {
+  const test::ScratchDir scratch("recovery");
+  const fs::path dir = write_config(scratch.path(), json::object());
+  json config = json::parse(std::ifstream(dir / "fit.json"));
+  config["optimizer"]["pipeline"] = json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}});
+  std::ofstream(dir / "fit.json") << config.dump(2);
+  const fit::RecoveryResult r = recover(dir, 1e-11, 2);
+  EXPECT_FALSE(r.complete);
+  for (const std::string seed : {"seed 1 of 2", "seed 2 of 2"}) {
+    const bool named = std::any_of(r.warnings.begin(), r.warnings.end(), [&](const std::string& w) {
+      return w.rfind(seed + ": the fit ran out of budget", 0) == 0;
+    });
+    EXPECT_TRUE(named) << seed;
+  }
+}

@@ -11,10 +11,11 @@ namespace sootfit {
 class InputError : public std::runtime_error {
  public:
   InputError(const std::string& file, const std::string& where, const std::string& problem)
-      : std::runtime_error(compose(file, where, problem)), file_(file), where_(where) {}
+      : std::runtime_error(compose(file, where, problem)), file_(file), where_(where), problem_(problem) {}
 
   const std::string& file() const { return file_; }
   const std::string& where() const { return where_; }
+  const std::string& problem() const { return problem_; }
 
  private:
   static std::string compose(const std::string& file, const std::string& where,
@@ -25,6 +26,7 @@ class InputError : public std::runtime_error {
   }
   std::string file_;
   std::string where_;
+  std::string problem_;
 };
 
 // A simulation that cannot go on: a time step above the stability limit, or
