@@ -157,21 +157,53 @@ bool is_axis_name(const std::string& name, char axis) {
          (name.size() == 1 || !std::isalnum(static_cast<unsigned char>(name[1])));
 }
 
-Points parse_xyz(LineReader& reader) {
+// The optional column groups after x,y,z, each all three or none.
+struct XyzColumns {
+  int velocity = -1, spin = -1;  // first column of the group, -1: absent
+  std::size_t count = 3;
+};
+
+XyzColumns xyz_columns(const LineReader& reader, const std::vector<std::string>& names, const std::string& header) {
+  static const std::vector<std::string> velocity{"vx_m_s", "vy_m_s", "vz_m_s"}, spin{"wx_rad_s", "wy_rad_s", "wz_rad_s"};
+  XyzColumns c;
+  const auto group_at = [&](std::size_t at, const std::vector<std::string>& group) {
+    return at + 3 <= names.size() && std::equal(group.begin(), group.end(), names.begin() + static_cast<long>(at));
+  };
+  while (c.count < names.size()) {
+    if (c.velocity < 0 && group_at(c.count, velocity)) {
+      c.velocity = static_cast<int>(c.count);
+    } else if (c.spin < 0 && group_at(c.count, spin)) {
+      c.spin = static_cast<int>(c.count);
+    } else {
+      reader.fail("expected a header line `x,y,z` (or with units, `x_nm,y_nm,z_nm`), optionally followed by the "
+                  "initial velocities `vx_m_s,vy_m_s,vz_m_s` and spins `wx_rad_s,wy_rad_s,wz_rad_s`, found " +
+                  backticked(header));
+    }
+    c.count += 3;
+  }
+  return c;
+}
+
+AggregateGeometry parse_xyz(LineReader& reader) {
   const std::string header = reader.expect("a header line `x,y,z`");
   const auto names = split_fields(header, true);
-  if (names.size() != 3 || !is_axis_name(names[0], 'x') || !is_axis_name(names[1], 'y') ||
+  if (names.size() < 3 || !is_axis_name(names[0], 'x') || !is_axis_name(names[1], 'y') ||
       !is_axis_name(names[2], 'z'))
     reader.fail("expected a header line `x,y,z` (or with units, `x_nm,y_nm,z_nm`), found " +
                 backticked(header));
-  Points points;
+  const XyzColumns columns = xyz_columns(reader, names, header);
+  AggregateGeometry g;
   for (std::string line; reader.next(line);) {
     const auto fields = split_fields(line, true);
-    if (fields.size() != 3)
-      reader.fail("expected 3 numbers `x,y,z`, found " + std::to_string(fields.size()));
-    points.push_back(parse_point(reader, fields, 0));
+    if (fields.size() != columns.count)
+      reader.fail(columns.count == 3 ? "expected 3 numbers `x,y,z`, found " + std::to_string(fields.size())
+                                     : "expected " + std::to_string(columns.count) + " numbers (the header's columns), found " +
+                                           std::to_string(fields.size()));
+    g.positions_m.push_back(parse_point(reader, fields, 0));
+    if (columns.velocity >= 0) g.velocities_m_s.push_back(parse_point(reader, fields, static_cast<std::size_t>(columns.velocity)));
+    if (columns.spin >= 0) g.angular_velocities_rad_s.push_back(parse_point(reader, fields, static_cast<std::size_t>(columns.spin)));
   }
-  return points;
+  return g;
 }
 
 // Legacy VTK, ASCII POLYDATA: the header, then the POINTS section; whatever
@@ -291,16 +323,15 @@ AggregateGeometry read_aggregate(const std::string& path, AggregateFormat format
   check_length_unit(path, length_unit_m);
   if (const auto problem = limits::text_file_problem(path, limits::kAggregateFile)) throw InputError(path, "", *problem);
   LineReader reader(path, format == AggregateFormat::Xyz);
-  Points points;
+  AggregateGeometry geometry;
   double radius = 0.0;
   switch (format) {
-    case AggregateFormat::Mackowski: points = parse_mackowski(reader, radius); break;
-    case AggregateFormat::Vtk: points = parse_vtk(reader); break;
-    case AggregateFormat::Xyz: points = parse_xyz(reader); break;
+    case AggregateFormat::Mackowski: geometry.positions_m = parse_mackowski(reader, radius); break;
+    case AggregateFormat::Vtk: geometry.positions_m = parse_vtk(reader); break;
+    case AggregateFormat::Xyz: geometry = parse_xyz(reader); break;
   }
-  if (points.empty()) reader.fail("no particles found");
-  for (auto& p : points) p *= length_unit_m;
-  AggregateGeometry geometry{std::move(points), std::nullopt};
+  if (geometry.positions_m.empty()) reader.fail("no particles found");
+  for (auto& p : geometry.positions_m) p *= length_unit_m;
   if (format == AggregateFormat::Mackowski) geometry.sphere_radius_m = radius * length_unit_m;
   return geometry;
 }

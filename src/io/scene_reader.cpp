@@ -82,7 +82,7 @@ namespace {
 const nlohmann::json kEmptyObject = nlohmann::json::object();
 
 // Reads the aggregate and places it; checks overlaps.
-std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_path, double radius,
+AggregateGeometry read_positions(const JsonObject& a, const std::string& scene_path, double radius,
                                  std::vector<std::string>& warnings) {
   const std::string file = a.string("file");
   const std::filesystem::path resolved = std::filesystem::path(scene_path).parent_path() / file;
@@ -104,7 +104,7 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
                               number_text(unit) + " m), but particles.radius_m is " + number_text(radius) +
                               " m: expected the same radius (check length_unit_m)");
   }
-  std::vector<Vec3> x = std::move(geometry.positions_m);
+  std::vector<Vec3>& x = geometry.positions_m;
   if (a.boolean_or("center_xy", false)) {
     Vec3 mean = Vec3::Zero();
     for (const Vec3& p : x) mean += p;
@@ -141,7 +141,7 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
                               " % is allowed (aggregate.max_overlap_fraction)");
   }
   if (worst > 0.005) warnings.push_back(what.str());
-  return x;
+  return geometry;
 }
 
 // Particles that no other particle covers from above, the candidates for the probe.
@@ -319,10 +319,17 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   const double R = scene.dem.particles.radius_m;
 
   const JsonObject aggregate = root.object("aggregate");
-  scene.dem.positions_m = read_positions(aggregate, path, R, scene.warnings);
+  AggregateGeometry geometry = read_positions(aggregate, path, R, scene.warnings);
   aggregate.finish();
+  scene.dem.positions_m = std::move(geometry.positions_m);
+  scene.dem.velocities_m_s = std::move(geometry.velocities_m_s);
+  scene.dem.angular_velocities_rad_s = std::move(geometry.angular_velocities_rad_s);
   const std::size_t n = scene.dem.positions_m.size();
   if (root.has("initial_velocity_m_s")) {
+    if (!scene.dem.velocities_m_s.empty()) {
+      throw root.error("initial_velocity_m_s", "the aggregate file gives each particle its velocity (columns "
+                                               "vx_m_s,vy_m_s,vz_m_s): give one or the other");
+    }
     scene.dem.velocities_m_s.assign(n, read_vector(root, "initial_velocity_m_s"));
   }
 
