@@ -42,7 +42,7 @@ set(SOOTFIT_FUZZ_LIB_SOURCES
   src/dem/air_drag.cpp src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
   src/dem/necks.cpp src/dem/bonded_contact_necks.cpp src/dem/connector_spring_necks.cpp
   src/afm/protocol.cpp src/afm/tip.cpp
-  src/fit/features.cpp src/fit/fit_config.cpp)
+  src/fit/features.cpp src/fit/fit_config.cpp src/fit/parameter_hints.cpp)
 list(TRANSFORM SOOTFIT_FUZZ_LIB_SOURCES PREPEND ${SOOTFIT_ROOT}/)
 
 add_library(sootfit_fuzz_lib STATIC ${SOOTFIT_FUZZ_LIB_SOURCES})
