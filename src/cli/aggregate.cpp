@@ -59,6 +59,7 @@ io::AggregateFormat chosen_format(const AggregateOptions& o) {
 }
 
 int run_aggregate(const AggregateOptions& o) {
+  if (stop_polling_ends()) return 130;  // the generator does not poll: a signal now ends it
   dem::AggregateTarget target{o.n};
   target.fractal_dimension = o.df;
   target.prefactor = o.kf;

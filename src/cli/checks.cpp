@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 
 namespace sootfit::cli {
@@ -24,7 +25,21 @@ CLI::Option* non_negative(CLI::Option* option) {
         const char* end = text.data() + text.size();
         const auto [stop, error] = std::from_chars(text.data(), end, value);
         if (text.empty() || error != std::errc() || stop != end)
-          return "expected an integer from 0 to 18446744073709551615, got '" + text + "'";
+          return "expected an integer from 0 to 18446744073709551615, got '" + truncate_for_message(text) + "'";
+        return std::string();
+      },
+      ""));
+}
+
+CLI::Option* thread_count(CLI::Option* option) {
+  return option->check(CLI::Validator(
+      [](const std::string& text) {
+        int value = -1;
+        const char* end = text.data() + text.size();
+        const auto [stop, error] = std::from_chars(text.data(), end, value);
+        if (text.empty() || error != std::errc() || stop != end || value < 0 || value > kMaxThreads)
+          return "expected a number of threads from 0 (all cores) to " + std::to_string(kMaxThreads) + ", got '" +
+                 truncate_for_message(text) + "'";
         return std::string();
       },
       ""));
@@ -52,7 +67,8 @@ dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target) 
 
 void check_output_file(const std::string& option, const std::string& path) {
   const fs::path file(path);
-  if (path.empty() || !file.has_filename()) throw InputError(kCommandLine, option, "expected a file name, got '" + path + "'");
+  if (path.empty() || !file.has_filename())
+    throw InputError(kCommandLine, option, "expected a file name, got '" + truncate_for_message(path) + "'");
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw InputError(kCommandLine, option, path + " is a folder, expected a file name");
   // The writers create the missing folders, then a temporary file beside the

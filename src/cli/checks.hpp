@@ -19,6 +19,11 @@ inline const std::string kCommandLine = "command line";
 // round to a huge value, and 2^64 be clamped). Returns the option.
 CLI::Option* non_negative(CLI::Option* option);
 
+// The parallel runs of -j/--threads: an integer in [0, kMaxThreads] (0: all
+// cores), the range of a fit configuration's optimizer.threads. Returns the option.
+inline constexpr int kMaxThreads = 1024;
+CLI::Option* thread_count(CLI::Option* option);
+
 // A fractal target within what the generator accepts: N from 2 up to the
 // resource limit (-n), Df in (1, 3) (--df), kf positive (--kf), R in
 // [1e-10, 1e-2] m (-R, when radius_option is not empty).

@@ -21,11 +21,22 @@ void install_stop_handlers() {
   std::signal(SIGTERM, on_stop_signal);
 }
 
+bool stop_polling_ends() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  return stop_requested().load();
+}
+
 void create_output_folder(const std::string& dir) {
   if (dir.empty()) return;  // the current folder
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create the output folder " + dir + ": " + ec.message());
+}
+
+FolderLock lock_output_folder(const std::string& dir) {
+  create_output_folder(dir);
+  return FolderLock(dir);
 }
 
 void create_folder_of(const std::string& file) {

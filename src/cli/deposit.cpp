@@ -66,8 +66,8 @@ struct DepositCliOptions {
 // found this way is read normally, so that the reader reports what is wrong.
 double scene_radius(const std::string& path, const std::vector<io::SceneOverride>& overrides) {
   try {
-    std::ifstream in(path);
-    json document = json::parse(in);
+    std::shared_ptr<io::JsonSource> source;
+    json document = io::parse_json_file(path, source);
     for (const io::SceneOverride& o : overrides) io::set_dotted(document, o.key, o.value, path);
     const json* r = io::find_dotted(document, "particles.radius_m");
     if (r && r->is_number() && r->get<double>() > 0.0 && std::isfinite(r->get<double>())) return r->get<double>();
@@ -270,7 +270,6 @@ int run_deposit(const DepositCliOptions& o) {
                    p.ke_per_particle_J, static_cast<unsigned long long>(p.quiet_steps), p.wall_s, limit_eta_s);
     };
   }
-  install_stop_handlers();
   options.stop = &stop_requested();
   const afm::DepositionResult result = afm::deposit(scene, options);
 

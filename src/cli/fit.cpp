@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/report.hpp"
@@ -21,8 +22,7 @@ struct FitCommandOptions {
 int run_fit_command(const FitCommandOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
-  create_output_folder(dir);
-  install_stop_handlers();
+  const FolderLock lock = lock_output_folder(dir);
   fit::FitOptions options;
   options.threads = o.threads;
   options.stop = &stop_requested();
@@ -54,7 +54,7 @@ Command add_fit(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("fit", "Fit scene parameters to measured force curves (Ceres and NLopt)");
   sub->add_option("config", o->config, "Fit configuration (fits/<name>/fit.json; format in fits/README.md)")->required();
   sub->add_option("-o,--out", o->out_dir, "Report folder (default: the configuration's folder)");
-  sub->add_option("-j,--threads", o->threads, "Parallel forward runs (default: the configuration's, else all cores)");
+  thread_count(sub->add_option("-j,--threads", o->threads, "Parallel forward runs, 0 to 1024 (default: the configuration's, else all cores)"));
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   sub->footer(
       "Writes report.md, report.json, report.h5, fit.png and convergence.png. Exit codes: 0 converged,\n"

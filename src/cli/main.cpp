@@ -9,6 +9,8 @@
 #include "sootfit/core/errors.hpp"
 
 int main(int argc, char** argv) {
+  // First: a SIGINT or SIGTERM from now on ends the run with 130 (commands.hpp).
+  sootfit::cli::install_stop_handlers();
   // The HDF5 writers close every file themselves. Without this, HDF5 closes
   // at exit whatever it still holds, and after a close that failed (a full
   // disk) HDF5 1.10 crashes there, turning a clean error into a segfault.

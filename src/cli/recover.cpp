@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/recovery.hpp"
@@ -44,9 +45,8 @@ int run_recover(const RecoverOptions& o) {
   options.finer_dt_factor = o.finer_dt;
   options.threads = o.threads;
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
-  create_output_folder(dir);
+  const FolderLock lock = lock_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
-  install_stop_handlers();
   options.stop = &stop_requested();
   if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "recover: " << line << "\n"; };
   const fit::RecoveryResult result = fit::run_recovery(config, options);
@@ -67,7 +67,7 @@ Command add_recover(CLI::App& app) {
   sub->add_option("--seeds", o->seeds, "Number of noise seeds (fits)");
   sub->add_option("--finer-dt", o->finer_dt, "Model mismatch: make the data with dt divided by this factor");
   sub->add_option("-o,--out", o->out_dir, "Folder of recovery.md and recovery.json (default: the configuration's)");
-  sub->add_option("-j,--threads", o->threads, "Parallel forward runs");
+  thread_count(sub->add_option("-j,--threads", o->threads, "Parallel forward runs, 0 to 1024 (0: all cores)"));
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   return [sub, o]() { return sub->parsed() ? run_recover(*o) : -1; };
 }

@@ -28,7 +28,7 @@ int run_simulate(const SimulateOptions& o) {
 
   const std::string dir =
       o.out_dir.empty() ? (std::filesystem::path("out") / std::filesystem::path(o.scene).stem()).string() : o.out_dir;
-  create_output_folder(dir);
+  const FolderLock lock = lock_output_folder(dir);
 
   afm::Experiment experiment(scene);
   afm::RunOptions run;
@@ -38,7 +38,6 @@ int run_simulate(const SimulateOptions& o) {
     };
     run.quasi_static_progress = [](const afm::QuasiStaticProgress& p) { print_quasi_static_progress("simulate", p); };
   }
-  install_stop_handlers();
   run.stop = &stop_requested();
   const std::filesystem::path d(dir);
   std::optional<io::TrajectoryWriter> trajectory;

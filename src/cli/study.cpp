@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/quasi_static_study.hpp"
@@ -50,7 +51,7 @@ int run_fidelity(FidelityArgs& a) {
   const std::string dir = a.out_dir.empty()
                               ? (std::filesystem::path("out") / ("study_" + std::filesystem::path(a.scene).stem().string())).string()
                               : a.out_dir;
-  install_stop_handlers();
+  const FolderLock lock = lock_output_folder(dir);
   a.options.stop = &stop_requested();
   if (!a.quiet) {
     a.options.log = log_line;
@@ -88,8 +89,8 @@ int run_pipelines(const PipelineArgs& a) {
   options.seeds = a.seeds;
   options.threads = a.threads;
   const std::string dir = a.out_dir.empty() ? (std::filesystem::path(config.dir) / "study_pipelines").string() : a.out_dir;
+  const FolderLock lock = lock_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
-  install_stop_handlers();
   options.stop = &stop_requested();
   if (!a.quiet) options.log = log_line;
   const fit::PipelineStudy study = fit::run_pipeline_study(config, fit::default_pipelines(config, a.budgets), options);
@@ -105,7 +106,7 @@ int run_quasi_static(QuasiStaticArgs& a) {
       a.options.scenes.push_back("data/scenes/study_quasi_static/" + std::string(name) + ".json");
   }
   if (!(a.options.settle_s >= 0)) throw InputError("command line", "--settle-s", "expected a time >= 0 s");
-  install_stop_handlers();
+  const FolderLock lock = lock_output_folder(a.out_dir);
   a.options.stop = &stop_requested();
   if (!a.quiet) a.options.log = log_line;
   const fit::QuasiStaticStudy study = fit::run_quasi_static_study(a.options);
@@ -158,7 +159,7 @@ CLI::App* add_pipelines(CLI::App* study, PipelineArgs& a) {
   sub->add_option("--ceres-evals", a.budgets.ceres_evaluations, "Budget of a ceres stage, forward runs");
   sub->add_option("--relative-step", a.budgets.relative_step, "ceres difference step (default: the configuration's, else 0.01)");
   sub->add_option("-o,--out", a.out_dir, "Folder of pipelines.csv, .md and .png (default: <config folder>/study_pipelines)");
-  sub->add_option("-j,--threads", a.threads, "Parallel forward runs");
+  thread_count(sub->add_option("-j,--threads", a.threads, "Parallel forward runs, 0 to 1024 (0: all cores)"));
   sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");
   return sub;
 }

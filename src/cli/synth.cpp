@@ -25,6 +25,7 @@ struct SynthOptions {
 };
 
 int run_synth(const SynthOptions& o) {
+  if (stop_polling_ends()) return 130;  // one run that does not poll: a signal now ends it
   if (!(o.noise_N >= 0.0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
   std::vector<io::SceneOverride> overrides;
   std::string settings;

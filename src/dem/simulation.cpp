@@ -46,15 +46,20 @@ Simulation::Simulation(const SimulationSpec& spec)
 
   if (spec.dt_s > 0.0) {
     dt_s_ = spec.dt_s;
-    if (spec.enforce_stability_limit && dt_s_ > estimate_.dt_stability_limit_s) {
+    // Written so that a limit that is not a number fails too.
+    if (spec.enforce_stability_limit && !(dt_s_ <= estimate_.dt_stability_limit_s)) {
       throw InstabilityError("time step dt = " + seconds(dt_s_) + " is above the stability limit " +
                              seconds(estimate_.dt_stability_limit_s) + " set by the " + estimate_.limit_source +
                              "; use dt <= " + seconds(estimate_.dt_recommended_s) +
                              " (or leave dt out to choose it automatically)");
     }
   } else {
-    if (!std::isfinite(estimate_.dt_recommended_s)) {
+    if (std::isinf(estimate_.dt_recommended_s)) {
       throw std::invalid_argument("no spring or damper is enabled, so the time step cannot be chosen: give dt");
+    }
+    if (!(estimate_.dt_recommended_s > 0.0)) {
+      throw std::invalid_argument("the automatic time step is " + seconds(estimate_.dt_recommended_s) + " (set by the " +
+                                  estimate_.limit_source + "): a stiffness or damping is out of range");
     }
     dt_s_ = estimate_.dt_recommended_s;
     dt_automatic_ = true;
@@ -190,9 +195,7 @@ void Simulation::check_rupture_resolved(const NeckBreak& b) const {
   std::ostringstream msg;
   msg << "simulation became unstable at step " << steps_ << " (t = " << seconds(time_s_) << "): the neck between particles "
       << b.i << " and " << b.j << " broke with " << b.energy_J / e_crit << " times its critical energy in one step. "
-      << "The time step dt = " << seconds(dt_s_) << " is likely too large (stability limit about "
-      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.limit_source << "); try dt <= "
-      << seconds(estimate_.dt_recommended_s) << ".";
+      << step_advice();
   throw InstabilityError(msg.str());
 }
 
@@ -210,10 +213,21 @@ void Simulation::check_stability(double max_speed2, double max_spin2) const {
         << " m in one time step, more than the " << max_step_m_
         << " m the interactions can resolve (a tenth of the radius, or the smallest Hamaker h0)";
   }
-  msg << ". The time step dt = " << seconds(dt_s_) << " is likely too large (stability limit about "
-      << seconds(estimate_.dt_stability_limit_s) << ", set by the " << estimate_.limit_source
-      << "); try dt <= " << seconds(estimate_.dt_recommended_s) << ".";
+  msg << ". " << step_advice();
   throw InstabilityError(msg.str());
+}
+
+std::string Simulation::step_advice() const {
+  const std::string limit = " (stability limit about " + seconds(estimate_.dt_stability_limit_s) + ", set by the " +
+                            estimate_.limit_source + ")";
+  // At the recommended step already: a smaller one would not help, the start is to blame.
+  if (dt_s_ <= estimate_.dt_recommended_s * (1.0 + 1e-9)) {
+    return "The time step dt = " + seconds(dt_s_) + " is already at most the recommended one" + limit +
+           ", so a smaller step is unlikely to help: check the starting positions (a particle inside the substrate, "
+           "the tip or another particle) and the stiffness and damping values.";
+  }
+  return "The time step dt = " + seconds(dt_s_) + " is likely too large" + limit + "; try dt <= " +
+         seconds(estimate_.dt_recommended_s) + ".";
 }
 
 double Simulation::kinetic_energy_J() const {

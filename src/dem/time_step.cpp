@@ -37,6 +37,9 @@ struct Tracker {
     if (k <= 0.0 && gamma <= 0.0) return;
     const double omega = std::sqrt(std::max(k, 0.0) * inv_mass * inv_m);
     const double rate = gamma * inv_mass * inv_m;
+    if (e.non_finite_source.empty() && !(std::isfinite(omega) && std::isfinite(rate))) {
+      e.non_finite_source = what + (std::isfinite(omega) ? " damping" : " spring");
+    }
     if (omega > e.omega_max_rad_s) {
       e.omega_max_rad_s = omega;
       e.omega_source = what + " spring";

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
 
@@ -28,11 +29,18 @@ std::string resolve(const std::string& base_file, const std::string& relative) {
   return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();
 }
 
+// A file named at `key`: one that is there and is not a folder.
+void check_input_file(const JsonObject& where, const std::string& key, const std::string& file,
+                      const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw where.error(key, truncate_for_message(file) + " is a directory; expected a " + what);
+  if (!std::filesystem::exists(file, ec)) throw where.error(key, "no such " + what + ": " + truncate_for_message(file));
+}
+
 CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
   CurveSpec s;
   s.file = resolve(config.path, c.string("file"));
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(s.file, ec)) throw c.error("file", "no such curve file: " + s.file);
+  check_input_file(c, "file", s.file, "curve file");
   s.axis_column = c.string_or("axis_column", "");
   s.force_column = c.string_or("force_column", "");
   s.segment = c.string_or("segment", "");
@@ -130,7 +138,7 @@ void check_feature_name(const JsonObject& where, const std::string& key, const s
     }
     std::string list;
     for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-    throw where.error(key, "unknown feature " + name + "; known: " + list);
+    throw where.error(key, "unknown feature " + truncate_for_message(name) + "; known: " + list);
   }
   // A feature, but not on any curve's axis: then all curves are on the other axis.
   const AxisMapping axis = axes.front();
@@ -159,7 +167,7 @@ std::vector<std::string> read_feature_list(const JsonObject& r, const std::vecto
   if (!f.is_array() || f.empty()) throw r.error("features", "expected a non-empty list of feature names");
   std::vector<std::string> features;
   for (const auto& name : f) {
-    const std::string n = name.is_string() ? name.get<std::string>() : name.dump();
+    const std::string n = name.is_string() ? name.get<std::string>() : io::echoed(name);
     check_feature_name(r, "features", n, curve_axes(curves));
     features.push_back(n);
   }
@@ -214,6 +222,7 @@ FitConfig read_fit_config(const std::string& path) {
   root.string_or("description", "");
 
   config.scene_path = resolve(path, root.string("scene"));
+  check_input_file(root, "scene", config.scene_path, "scene file");
   {
     std::shared_ptr<io::JsonSource> scene_source;
     config.scene_document = io::parse_json_file(config.scene_path, scene_source);

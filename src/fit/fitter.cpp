@@ -121,7 +121,16 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   std::optional<CovarianceResult> cov;
   if (config.covariance && !interrupted) {
     cov = covariance_at(objective, u, step);
-    for (const std::string& w : cov->warnings) out.warnings.push_back(w);
+    if (objective.stop_requested()) {
+      // Its runs were cut short: the Jacobian is of failed runs, and its
+      // "not identifiable" verdicts and null errors would be false.
+      cov.reset();
+      interrupted = true;
+      termination += (termination.empty() ? "" : "; ") + std::string("covariance: interrupted");
+      out.warnings.push_back("interrupted during the covariance runs: no standard errors or correlations");
+    } else {
+      for (const std::string& w : cov->warnings) out.warnings.push_back(w);
+    }
   }
   fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
 
@@ -146,6 +155,13 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   for (std::size_t k = 0; k < model.curves() && !interrupted; ++k) {
     try {
       const ModelCurve m = model.simulate(k, theta);
+      if (2 * m.points_outside > m.force_N.size()) {
+        out.warnings.push_back("curve " + model.curve(k).spec.file + ": " + std::to_string(m.points_outside) + " of " +
+                               std::to_string(m.force_N.size()) + " measured points lie outside the simulated run (" +
+                               model.curve(k).axis_label + " from " + fmt(m.simulated_from) + " to " +
+                               fmt(m.simulated_to) + "), where the model holds its end values: check the curve's "
+                               "axis unit, time_scale or offset");
+      }
       out.curves.push_back(model.comparison(k, m));
       if (config.residual.kind == ResidualKind::Features) {
         for (const FeatureComparison& f : model.feature_comparison(k, m)) out.features.push_back(f);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
 #include "sootfit/io/measured_curve.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -129,10 +130,40 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   return p;
 }
 
+// A curve the fit can use: at least two points, and residuals whose sum of
+// squares stays finite (a noise level of 1e-300 N makes it overflow).
+void check_prepared(const PreparedCurve& c, const FitConfig& config, std::size_t k) {
+  if (c.axis.size() < 2) {
+    throw InputError(c.spec.file, "", "the curve" + std::string(c.spec.segment.empty() ? "" : " segment '" + c.spec.segment + "'") +
+                                          " has " + std::to_string(c.axis.size()) + (c.axis.size() == 1 ? " point" : " points") +
+                                          ": expected at least 2 to fit");
+  }
+  double chi_square_of_zero = 0.0;  // of a model that is zero everywhere: the scale of the residuals
+  for (double f : c.force_N) chi_square_of_zero += (f / c.sigma_N) * (f / c.sigma_N);
+  if (!std::isfinite(chi_square_of_zero)) {
+    throw InputError(config.path, "key 'curves." + std::to_string(k) + ".noise_N'",
+                     "the noise level " + number_text(c.sigma_N) + " N" + (c.sigma_estimated ? " (estimated)" : "") +
+                         " is so small against the forces of " + c.spec.file +
+                         " that the chi-square overflows; expected a noise level for which (force / noise_N)^2 summed "
+                         "over the curve stays finite");
+  }
+}
+
 }  // namespace
 
 ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
-  for (const CurveSpec& spec : config.curves) curves_.push_back(prepare(spec, config.residual));
+  for (const CurveSpec& spec : config.curves) {
+    curves_.push_back(prepare(spec, config.residual));
+    check_prepared(curves_.back(), config, curves_.size() - 1);
+  }
+  std::size_t residuals = 0;
+  for (std::size_t k = 0; k < curves_.size(); ++k) residuals += residual_count(k);
+  if (residuals < config.parameters.size()) {
+    throw InputError(config.path, "key 'parameters'",
+                     std::to_string(config.parameters.size()) + " parameters are fitted to " + std::to_string(residuals) +
+                         (config.residual.kind == ResidualKind::Features ? " features" : " points") +
+                         ": expected at least as many residuals as fitted parameters");
+  }
 }
 
 std::size_t ForwardModel::residual_count(std::size_t k) const {
@@ -178,9 +209,14 @@ ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, c
   const SimulatedAxis sim = ascending(simulated_axis(run.curve, c.spec));
   const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
   ModelCurve model;
+  if (!sim.axis.empty()) {
+    model.simulated_from = sim.axis.front();
+    model.simulated_to = sim.axis.back();
+  }
   for (double x : c.axis) {
     const double at = c.spec.axis == AxisMapping::Time ? x : x + offset;
     model.force_N.push_back(interpolate(sim.axis, sim.force_N, at));
+    if (at < model.simulated_from || at > model.simulated_to) ++model.points_outside;
   }
   if (config_.residual.kind == ResidualKind::Features) {
     model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N, c.spec.axis);

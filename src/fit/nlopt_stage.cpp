@@ -3,6 +3,7 @@
 #include <nlopt.hpp>
 
 #include <chrono>
+#include <exception>
 #include <map>
 
 #include "sootfit/dem/random.hpp"
@@ -30,6 +31,10 @@ struct Run {
   std::vector<Evaluation>* local = nullptr;
   long evaluations = 0;
   bool interrupted = false;
+  // An exception from the objective (a refused scene value: InputError).
+  // NLopt turns any exception into its own "nlopt failure", so it is kept
+  // here, NLopt is stopped, and it is thrown again once NLopt has returned.
+  std::exception_ptr error = nullptr;
 };
 
 double nlopt_function(unsigned n, const double* x, double* /*grad*/, void* data) {
@@ -40,11 +45,16 @@ double nlopt_function(unsigned n, const double* x, double* /*grad*/, void* data)
   }
   const Eigen::VectorXd u = Eigen::Map<const Eigen::VectorXd>(x, n);
   Evaluation e;
-  if (run.local) {
-    e = run.objective.compute(u);
-    run.local->push_back(e);
-  } else {
-    e = run.objective.evaluate(u);
+  try {
+    if (run.local) {
+      e = run.objective.compute(u);
+      run.local->push_back(e);
+    } else {
+      e = run.objective.evaluate(u);
+    }
+  } catch (...) {
+    run.error = std::current_exception();
+    throw nlopt::forced_stop();
   }
   ++run.evaluations;
   return e.cost;
@@ -89,13 +99,16 @@ nlopt::result optimise(const StageSpec& stage, const Eigen::VectorXd& lo, const 
   std::vector<double> x(start.data(), start.data() + start.size());
   double f = 0.0;
   opt.set_min_objective(nlopt_function, &run);
+  nlopt::result result = nlopt::FORCED_STOP;
   try {
-    return opt.optimize(x, f);
+    result = opt.optimize(x, f);
   } catch (const nlopt::forced_stop&) {
-    return nlopt::FORCED_STOP;
+    result = nlopt::FORCED_STOP;
   } catch (const nlopt::roundoff_limited&) {
-    return nlopt::ROUNDOFF_LIMITED;
+    result = nlopt::ROUNDOFF_LIMITED;
   }
+  if (run.error) std::rethrow_exception(run.error);
+  return result;
 }
 
 }  // namespace

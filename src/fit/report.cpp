@@ -1,8 +1,11 @@
-// write_fit_report: checks the result, then writes report.json, report.h5, the
-// two plots and, last, report.md (which says which plots could be made).
+// write_fit_report: checks the result, writes the whole report set under
+// temporary names, then renames it into place (report.h5, fit.png,
+// convergence.png, report.json, report.md last), keeping a complete report
+// that an incomplete one replaces in report.previous/.
 #include "sootfit/fit/report.hpp"
 
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -16,19 +19,45 @@ namespace fs = std::filesystem;
 
 std::string size_text(std::size_t n) { return std::to_string(n); }
 
-// Makes one plot; on failure removes a plot left from an earlier report (it
-// would show another fit) and returns the warning for the Markdown.
-std::string try_plot(void (*plot)(const std::string&, const FitResult&), const fs::path& png,
-                     const FitResult& result, std::string& path_out) {
+// Makes one plot into a temporary file; on failure returns the warning for
+// the Markdown (and no file: the plot of an earlier report is then removed
+// with the rest of the set, as it would show another fit).
+std::string try_plot(std::string (*plot)(const std::string&, const FitResult&), const fs::path& png,
+                     const FitResult& result, std::string& tmp_out) {
   try {
-    plot(png.string(), result);
-    path_out = png.string();
+    tmp_out = plot(png.string(), result);
     return {};
   } catch (const std::exception& e) {
-    std::error_code ignored;
-    fs::remove(png, ignored);
-    path_out.clear();
+    tmp_out.clear();
     return std::string("plot ") + png.filename().string() + " not written: " + e.what();
+  }
+}
+
+// Whether dir/report.json is there and says the report is complete.
+bool complete_report_in(const fs::path& dir) {
+  std::ifstream in(dir / "report.json", std::ios::binary);
+  if (!in) return false;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  const nlohmann::json* complete = j.is_object() && j.contains("statistics") && j["statistics"].is_object() &&
+                                           j["statistics"].contains("complete")
+                                       ? &j["statistics"]["complete"]
+                                       : nullptr;
+  return complete && complete->is_boolean() && complete->get<bool>();
+}
+
+// Moves the report set in dir into dir/report.previous/ (replacing the set
+// kept there before).
+void keep_as_previous(const fs::path& dir) {
+  const fs::path previous = dir / kPreviousReportFolder;
+  fs::create_directories(previous);
+  for (const char* name : kReportFiles) {
+    std::error_code ec;
+    fs::remove(previous / name, ec);
+    if (fs::exists(dir / name, ec)) {
+      fs::rename(dir / name, previous / name, ec);
+      if (ec) throw std::runtime_error("cannot keep the earlier report: renaming " + (dir / name).string() + " to " +
+                                       (previous / name).string() + " failed: " + ec.message());
+    }
   }
 }
 
@@ -81,21 +110,32 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result) {
   paths.hdf5 = (base / "report.h5").string();
   paths.markdown = (base / "report.md").string();
 
-  write_file_atomic(
-      paths.json,
-      report_json(result).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-  write_report_hdf5(paths.hdf5, result);
-
+  // Every file of the set goes to a temporary name first; a failure here
+  // leaves the earlier set as it was.
+  PendingFiles set;
+  set.add(stage_report_hdf5(paths.hdf5, result), paths.hdf5);
   // The plot warnings go into the Markdown only: report.json keeps the fit's own.
   FitResult shown = result;
-  for (const std::string& warning :
-       {try_plot(write_fit_plot, base / "fit.png", result, paths.fit_plot),
-        try_plot(write_convergence_plot, base / "convergence.png", result, paths.convergence_plot)})
+  std::string fit_tmp, convergence_tmp;
+  for (const std::string& warning : {try_plot(stage_fit_plot, base / "fit.png", result, fit_tmp),
+                                     try_plot(stage_convergence_plot, base / "convergence.png", result, convergence_tmp)})
     if (!warning.empty()) shown.warnings.push_back(warning);
+  set.add(fit_tmp, (base / "fit.png").string());
+  set.add(convergence_tmp, (base / "convergence.png").string());
+  set.add(write_temporary(paths.json,
+                          [&](std::ostream& out) {
+                            out << report_json(result).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+                                << "\n";
+                          }),
+          paths.json);
+  const std::string md = report_markdown(shown, fit_tmp.empty() ? "" : "fit.png", convergence_tmp.empty() ? "" : "convergence.png");
+  set.add(write_temporary(paths.markdown, [&](std::ostream& out) { out << md; }), paths.markdown);
 
-  write_file_atomic(paths.markdown,
-                    report_markdown(shown, paths.fit_plot.empty() ? "" : "fit.png",
-                                    paths.convergence_plot.empty() ? "" : "convergence.png"));
+  // An incomplete report does not replace a complete one without keeping it.
+  if (!result.statistics.complete && complete_report_in(base)) keep_as_previous(base);
+  set.commit();
+  if (!fit_tmp.empty()) paths.fit_plot = (base / "fit.png").string();
+  if (!convergence_tmp.empty()) paths.convergence_plot = (base / "convergence.png").string();
   return paths;
 }
 

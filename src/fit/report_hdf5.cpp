@@ -254,11 +254,11 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
 
 }  // namespace
 
-void write_report_hdf5(const std::string& path, const FitResult& result) {
+std::string stage_report_hdf5(const std::string& path, const FitResult& result) {
   check_report_input(result);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through exceptions
-  const std::string tmp = path + ".tmp";
   const io::Checker check("fit report", path);
+  const std::string tmp = create_temporary_file(path);
   try {
     Hid file(
         check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + tmp),
@@ -266,11 +266,14 @@ void write_report_hdf5(const std::string& path, const FitResult& result) {
     write_contents(check, file.get(), result);
     if (!file.reset()) check.fail("close " + tmp);
   } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
+    remove_quietly(tmp);
     throw;
   }
-  commit_temporary(tmp, path);
+  return tmp;
+}
+
+void write_report_hdf5(const std::string& path, const FitResult& result) {
+  commit_temporary(stage_report_hdf5(path, result), path);
 }
 
 }  // namespace sootfit::fit

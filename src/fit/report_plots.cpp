@@ -1,7 +1,8 @@
 // fit.png and convergence.png, drawn by gnuplot.
 //
 // The data and the script go to a fresh folder under the system's temporary
-// directory (removed afterwards); gnuplot writes "<png>.tmp", which is checked
+// directory (removed afterwards); gnuplot writes a unique temporary file beside
+// the target (atomic_file.hpp), which is checked
 // (PNG signature) and renamed onto the target. The script picks the pngcairo
 // terminal when this gnuplot has it, else the libgd png terminal.
 #include <sys/wait.h>
@@ -124,9 +125,8 @@ std::string preamble(const std::string& output, int width, int height) {
          "set grid lc rgb '#dddddd'\n";
 }
 
-// Runs gnuplot on the script, then checks and commits the PNG it wrote.
-void run_gnuplot(const ScratchFolder& scratch, const std::string& script,
-                 const std::string& png_tmp, const std::string& png_path) {
+// Runs gnuplot on the script, then checks the PNG it wrote into png_tmp.
+void run_gnuplot(const ScratchFolder& scratch, const std::string& script, const std::string& png_tmp) {
   const std::string script_path = scratch.file("plot.gp");
   const std::string log_path = scratch.file("gnuplot.log");
   write_text(script_path, script + "unset output\n");
@@ -165,7 +165,6 @@ void run_gnuplot(const ScratchFolder& scratch, const std::string& script,
     discard();
     throw std::runtime_error("gnuplot ran but did not write a PNG image to " + png_tmp);
   }
-  commit_temporary(png_tmp, png_path);
 }
 
 // How an axis label is shown: "displacement_m" is plotted in µm, "time_s" in ns.
@@ -228,11 +227,11 @@ constexpr int kBlock = kPanelGap + kMain + kSplit + kResidual + kBelow;
 
 }  // namespace
 
-void write_fit_plot(const std::string& png_path, const FitResult& result) {
+std::string stage_fit_plot(const std::string& png_path, const FitResult& result) {
   check_report_input(result);
   if (result.curves.empty()) throw std::runtime_error("the result has no curves to plot");
   ScratchFolder scratch;
-  const std::string png_tmp = png_path + ".tmp";
+  const std::string png_tmp = create_temporary_file(png_path);
   const int title = kTitle + (result.statistics.complete ? 0 : kTitleLine);
   const int height = title + kBlock * static_cast<int>(result.curves.size());
   const auto screen_y = [&](int pixels_from_top) {
@@ -314,10 +313,11 @@ void write_fit_plot(const std::string& png_path, const FitResult& result) {
     gp << "set key\nset autoscale y\nset ytics autofreq\n";
   }
   gp << "unset multiplot\n";
-  run_gnuplot(scratch, gp.str(), png_tmp, png_path);
+  run_gnuplot(scratch, gp.str(), png_tmp);
+  return png_tmp;
 }
 
-void write_convergence_plot(const std::string& png_path, const FitResult& result) {
+std::string stage_convergence_plot(const std::string& png_path, const FitResult& result) {
   check_report_input(result);
   const std::vector<double>& chi2 = result.history_chi_square;
   std::string rows = "# evaluation chi_square best_so_far\n";
@@ -337,7 +337,7 @@ void write_convergence_plot(const std::string& png_path, const FitResult& result
   ScratchFolder scratch;
   const std::string data_path = scratch.file("history.dat");
   write_text(data_path, rows);
-  const std::string png_tmp = png_path + ".tmp";
+  const std::string png_tmp = create_temporary_file(png_path);
   const double y_lo = best / 1.5, y_hi = worst * 1.5;
   std::ostringstream gp;
   gp << preamble(png_tmp, 1000, 600) << "set title 'Convergence: '.chi2."
@@ -356,7 +356,16 @@ void write_convergence_plot(const std::string& png_path, const FitResult& result
      << "     '' using 1:3 with steps lw 2 lc rgb '#d62728' title 'best so far', \\\n"
      << "     '-' using 1:2 with points pt 6 ps 2 lw 2 lc rgb '#000000' title 'best'\n"
      << best_at << ' ' << data(best) << "\ne\n";
-  run_gnuplot(scratch, gp.str(), png_tmp, png_path);
+  run_gnuplot(scratch, gp.str(), png_tmp);
+  return png_tmp;
+}
+
+void write_fit_plot(const std::string& png_path, const FitResult& result) {
+  commit_temporary(stage_fit_plot(png_path, result), png_path);
+}
+
+void write_convergence_plot(const std::string& png_path, const FitResult& result) {
+  commit_temporary(stage_convergence_plot(png_path, result), png_path);
 }
 
 }  // namespace sootfit::fit

@@ -582,7 +582,7 @@ std::string plot_preamble(const std::string& output) {
 
 // Runs the script (after the preamble) and renames its PNG onto png_path.
 void run_gnuplot(const Scratch& scratch, const std::string& body, const std::string& png_path) {
-  const std::string tmp = png_path + ".tmp";
+  const std::string tmp = create_temporary_file(png_path);
   const std::string script = scratch.write("plot.gp", plot_preamble(tmp) + body + "unset output\n");
   const std::string log = scratch.write("gnuplot.log", "");
   const int status = std::system(("gnuplot " + shell_word(script) + " </dev/null >/dev/null 2>" + shell_word(log)).c_str());

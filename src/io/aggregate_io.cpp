@@ -157,6 +157,17 @@ bool is_axis_name(const std::string& name, char axis) {
          (name.size() == 1 || !std::isalnum(static_cast<unsigned char>(name[1])));
 }
 
+// The unit a header name carries (`x_nm`, `x [nm]`, `x(nm)` -> "nm"; "" for `x`).
+std::string unit_of_axis_name(const std::string& name) {
+  std::string unit = name.substr(1);
+  std::erase_if(unit, [](char c) { return c == '_' || c == ' ' || c == '[' || c == ']' || c == '(' || c == ')'; });
+  return unit;
+}
+
+// A header unit is only a label (length_unit_m in the scene gives the scale),
+// but one that is not a length is a sign of the wrong file or column.
+constexpr std::string_view kLengthUnits[] = {"m", "cm", "mm", "um", "\xc2\xb5m", "\xce\xbcm", "nm", "pm", "a", "\xc3\x85", "angstrom"};
+
 Points parse_xyz(LineReader& reader) {
   const std::string header = reader.expect("a header line `x,y,z`");
   const auto names = split_fields(header, true);
@@ -164,6 +175,14 @@ Points parse_xyz(LineReader& reader) {
       !is_axis_name(names[2], 'z'))
     reader.fail("expected a header line `x,y,z` (or with units, `x_nm,y_nm,z_nm`), found " +
                 backticked(header));
+  for (const std::string& name : names) {
+    const std::string unit = unit_of_axis_name(name);
+    if (unit.empty()) continue;
+    if (std::find(std::begin(kLengthUnits), std::end(kLengthUnits), lower(unit)) == std::end(kLengthUnits))
+      reader.fail("unknown length unit " + backticked(unit) + " in the header name " + backticked(name) +
+                  "; expected one of m, cm, mm, um, nm, pm, A (angstrom), or no unit (the scene's "
+                  "aggregate.length_unit_m gives the scale)");
+  }
   Points points;
   for (std::string line; reader.next(line);) {
     const auto fields = split_fields(line, true);

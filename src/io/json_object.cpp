@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "sootfit/core/message_text.hpp"
+#include "sootfit/io/json_text.hpp"
 
 namespace sootfit::io {
 
@@ -114,22 +118,14 @@ bool JsonSource::was_set_elsewhere(const std::string& dotted_key) const {
 }
 
 json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& source) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "", "is a directory; expected a JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the file for reading");
   std::ostringstream buffer;
   buffer << in.rdbuf();
   source = std::make_shared<JsonSource>(JsonSource{path, buffer.str()});
-  try {
-    return json::parse(source->text, nullptr, true, /*ignore_comments=*/false);
-  } catch (const json::parse_error& e) {
-    // e.byte is the offset of the error; turn it into a line.
-    const std::size_t at = std::min<std::size_t>(e.byte, source->text.size());
-    const int line = 1 + static_cast<int>(std::count(source->text.begin(),
-                                                     source->text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
-    throw InputError(path, "line " + std::to_string(line), std::string("not valid JSON: ") + e.what());
-  } catch (const json::exception& e) {  // e.g. a number beyond the range of a double
-    throw InputError(path, "", std::string("not valid JSON: ") + e.what());
-  }
+  return parse_json_text(source->text, path);
 }
 
 JsonObject::JsonObject(const json& value, std::shared_ptr<const JsonSource> source, std::string path)
@@ -140,11 +136,13 @@ JsonObject::JsonObject(const json& value, std::shared_ptr<const JsonSource> sour
   }
 }
 
+std::string echoed(const json& v) { return truncate_for_message(v.dump()); }
+
 std::string JsonObject::key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
 InputError JsonObject::error(const std::string& key, const std::string& problem) const {
   const std::string dotted = key_path(key);
-  std::string where = "key '" + dotted + "'";
+  std::string where = "key '" + truncate_for_message(dotted) + "'";
   if (source_->was_set_elsewhere(dotted)) {
     where += " (" + source_->set_by + ")";
   } else if (const int line = source_->line_of(dotted); line > 0) {
@@ -169,9 +167,9 @@ const json& JsonObject::value(const std::string& key) const { return get(key); }
 
 double JsonObject::number(const std::string& key, Range range) const {
   const json& v = get(key);
-  if (!v.is_number()) throw error(key, "expected " + range.describe() + ", found " + v.dump());
+  if (!v.is_number()) throw error(key, "expected " + range.describe() + ", found " + echoed(v));
   const double d = v.get<double>();
-  if (!range.contains(d)) throw error(key, "expected " + range.describe() + ", found " + v.dump());
+  if (!range.contains(d)) throw error(key, "expected " + range.describe() + ", found " + echoed(v));
   return d;
 }
 
@@ -187,9 +185,9 @@ std::optional<double> JsonObject::optional_number(const std::string& key, Range 
 std::int64_t JsonObject::integer(const std::string& key, std::int64_t lo, std::int64_t hi) const {
   const json& v = get(key);
   const std::string expected = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  if (!v.is_number_integer()) throw error(key, "expected " + expected + ", found " + v.dump());
+  if (!v.is_number_integer()) throw error(key, "expected " + expected + ", found " + echoed(v));
   const auto i = v.get<std::int64_t>();
-  if (i < lo || i > hi) throw error(key, "expected " + expected + ", found " + v.dump());
+  if (i < lo || i > hi) throw error(key, "expected " + expected + ", found " + echoed(v));
   return i;
 }
 
@@ -203,11 +201,11 @@ std::string JsonObject::string(const std::string& key, const std::vector<std::st
   std::string choices;
   for (const std::string& a : allowed) choices += (choices.empty() ? "" : ", ") + ("\"" + a + "\"");
   if (!v.is_string()) {
-    throw error(key, "expected a string" + (choices.empty() ? "" : " (one of " + choices + ")") + ", found " + v.dump());
+    throw error(key, "expected a string" + (choices.empty() ? "" : " (one of " + choices + ")") + ", found " + echoed(v));
   }
   const std::string s = v.get<std::string>();
   if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
-    throw error(key, "expected one of " + choices + ", found \"" + s + "\"");
+    throw error(key, "expected one of " + choices + ", found \"" + truncate_for_message(s) + "\"");
   }
   return s;
 }
@@ -220,7 +218,7 @@ std::string JsonObject::string_or(const std::string& key, const std::string& fal
 bool JsonObject::boolean_or(const std::string& key, bool fallback) const {
   if (!has(key)) return fallback;
   const json& v = get(key);
-  if (!v.is_boolean()) throw error(key, "expected true or false, found " + v.dump());
+  if (!v.is_boolean()) throw error(key, "expected true or false, found " + echoed(v));
   return v.get<bool>();
 }
 

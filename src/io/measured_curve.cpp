@@ -28,7 +28,7 @@ using text::trim;
 
 std::string single_quoted(std::string_view s) {
   std::string text = "'";
-  text += s;
+  text += truncate_for_message(s);
   return text += '\'';
 }
 
@@ -232,7 +232,7 @@ std::string headers_seen(const Table& table) {
   std::string list;
   for (const auto& column : table.columns)
     list += (list.empty() ? "" : ", ") + backticked(column.header);
-  return list;
+  return truncate_for_message(list);
 }
 
 std::optional<std::size_t> column_named(const Table& table, const std::string& wanted) {

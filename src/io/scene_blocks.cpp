@@ -95,7 +95,7 @@ dem::HamakerLaw read_hamaker(const JsonObject& hamaker, const std::string& kind)
 Vec3 read_vector(const JsonObject& parent, const std::string& key) {
   const nlohmann::json& v = parent.value(key);
   if (!v.is_array() || v.size() != 3 || !std::all_of(v.begin(), v.end(), [](const auto& e) { return e.is_number(); })) {
-    throw parent.error(key, "expected three numbers [x, y, z], found " + v.dump());
+    throw parent.error(key, "expected three numbers [x, y, z], found " + echoed(v));
   }
   return Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
 }
@@ -133,12 +133,12 @@ dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, d
           entry[0].get<std::int64_t>() < 0 || entry[1].get<std::int64_t>() < 0 || entry[0].get<std::int64_t>() >= n ||
           entry[1].get<std::int64_t>() >= n || entry[0] == entry[1]) {
         throw block.error("list", "expected pairs of distinct particle indices in [0, " + std::to_string(n - 1) +
-                                      "], found " + entry.dump());
+                                      "], found " + echoed(entry));
       }
       const int i = entry[0].get<int>(), j = entry[1].get<int>();
       const double gap = (x[i] - x[j]).norm() - 2.0 * radius_m;
       if (std::abs(gap) >= d_crit) {
-        throw block.error("list", "particles " + entry.dump() + " do not touch (gap " + std::to_string(gap * 1e9) +
+        throw block.error("list", "particles " + echoed(entry) + " do not touch (gap " + std::to_string(gap * 1e9) +
                                       " nm, d_crit " + std::to_string(d_crit * 1e9) + " nm)");
       }
       pairs.emplace_back(std::min(i, j), std::max(i, j));

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/neck_graph.hpp"
@@ -13,6 +14,7 @@
 #include "sootfit/dem/time_step.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 #include "sootfit/io/json_object.hpp"
+#include "sootfit/io/json_text.hpp"
 #include "sootfit/io/scene_blocks.hpp"
 
 namespace sootfit::io {
@@ -23,14 +25,14 @@ using dem::Vec3;
 SceneOverride SceneOverride::parse(const std::string& assignment) {
   const std::size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw InputError("command line", "'" + assignment + "'", "expected dotted.key=value");
+    throw InputError("command line", "'" + truncate_for_message(assignment) + "'", "expected dotted.key=value");
   }
   SceneOverride o{assignment.substr(0, eq), json()};
   const std::string text = assignment.substr(eq + 1);
   try {
-    o.value = json::parse(text);
-  } catch (const json::exception&) {
-    o.value = text;
+    o.value = parse_json_text(text, "command line: --set " + truncate_for_message(o.key));
+  } catch (const JsonSyntaxError&) {
+    o.value = text;  // not JSON: a string (too deep, or a key twice, is refused)
   }
   return o;
 }
@@ -144,6 +146,34 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
   return x;
 }
 
+// The positions a scene may place things at: within 1 m of the origin, like
+// the particles (read_positions), so that every distance stays finite.
+const Range kPositionRange{-1.0, 1.0};
+
+// A particle may start touching the substrate, and overlap it as much as two
+// particles may overlap each other (aggregate.max_overlap_fraction of the
+// diameter, refused beyond; a warning above 0.5 %, as for pairs): deeper, the
+// substrate's spring throws it off in the first steps.
+void check_above_substrate(const std::vector<Vec3>& x, double radius, double z_m, const JsonObject& aggregate,
+                           const JsonObject& substrate, std::vector<std::string>& warnings) {
+  std::size_t lowest = 0;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    if (x[i].z() < x[lowest].z()) lowest = i;
+  }
+  const double overlap = (z_m + radius - x[lowest].z()) / (2.0 * radius);
+  const double max_overlap = aggregate.number_or("max_overlap_fraction", 0.1, Range::fraction());
+  const std::string what = "particle " + std::to_string(lowest) + " (centre at z = " + number_text(x[lowest].z()) +
+                           " m) overlaps the substrate at z = " + number_text(z_m) + " m by " +
+                           number_text(100.0 * overlap, 3) + " % of its diameter";
+  if (overlap > max_overlap) {
+    throw substrate.error("z_m", what + "; at most " + number_text(100.0 * max_overlap, 3) +
+                                     " % is allowed (aggregate.max_overlap_fraction): expected every particle centre "
+                                     "at least " + number_text(radius * (1.0 - 2.0 * max_overlap)) +
+                                     " m above the substrate (check aggregate.lowest_center_z_m)");
+  }
+  if (overlap > 0.005) warnings.push_back(what);
+}
+
 // Particles that no other particle covers from above, the candidates for the probe.
 std::vector<int> uncovered_particles(const std::vector<Vec3>& x, double radius) {
   std::vector<int> out;
@@ -166,12 +196,12 @@ afm::LinearProfile read_linear_profile(const JsonObject& p, double z0, double pr
   if (p.has("turnaround_s")) {
     lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
   } else {
-    lp.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    lp.turnaround_z_m = probe_top - p.number("indentation_m", kPositionRange);
     if (lp.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
   }
   lp.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
   lp.retract_speed_m_s = p.number_or("retract_speed_m_s", lp.approach_speed_m_s, Range::positive());
-  lp.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  lp.final_z_m = p.number_or("final_height_m", z0, kPositionRange);
   if (lp.final_z_m < lp.turnaround_z_m) throw p.error("final_height_m", "must lie above the turnaround height");
   return lp;
 }
@@ -185,7 +215,7 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
     throw p.error("indentation_m", "give exactly one of indentation_m and trigger_force_N (where the approach turns)");
   }
   if (p.has("indentation_m")) {
-    q.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    q.turnaround_z_m = probe_top - p.number("indentation_m", kPositionRange);
     if (*q.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
   } else {
     q.trigger_force_N = p.number("trigger_force_N", Range::positive());
@@ -194,7 +224,7 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
   if (q.trigger_force_N) q.approach_limit_z_m = probe_top - p.number_or("approach_limit_m", 1e-5, Range::positive());
   q.dwell_s = p.number_or("dwell_s", 0.0, Range{0.0, 1e-6, false, false});
   const double turn = q.turnaround_z_m ? *q.turnaround_z_m : q.approach_limit_z_m;
-  q.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  q.final_z_m = p.number_or("final_height_m", z0, kPositionRange);
   if (q.final_z_m < turn) throw p.error("final_height_m", "must lie above the turnaround height");
   q.step_m = p.number("step_m", Range{0.0, 1e-6, true, false});
   q.min_step_m = p.number_or("min_step_m", q.step_m / 16.0, Range::positive());
@@ -256,7 +286,7 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   scene.tip_offset_x_m = p.number_or("offset_x_m", 0.0, Range{-1e-3, 1e-3, false, false});
   scene.tip_offset_y_m = p.number_or("offset_y_m", 0.0, Range{-1e-3, 1e-3, false, false});
   const double probe_top = probe.z() + R;
-  const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, Range::any());
+  const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, kPositionRange);
   const std::string profile = p.string("profile", {"linear", "smooth_reversal", "quasi_static"});
   if (profile == "linear") {
     scene.protocol.emplace(z0, read_linear_profile(p, z0, probe_top));
@@ -274,6 +304,36 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   p.finish();
   scene.tip = params;
   if (scene.quasi_static) check_tip_outside(scene, p);
+}
+
+// The scene key behind a mode of the time-step estimate ("contact normal
+// spring" -> contact.normal.k_N_m; dem/time_step.cpp names the modes).
+std::string key_of_mode(const std::string& mode) {
+  const bool spring = mode.ends_with(" spring");
+  const std::string value = spring ? "k_N_m" : "gamma_kg_s";
+  if (mode.find("Hamaker") != std::string::npos) return mode.starts_with("substrate") ? "hamaker.substrate.A_J" : "hamaker.particle.A_J";
+  if (mode.starts_with("air drag")) return "air_drag.viscosity_Pa_s";
+  if (mode.starts_with("neck connector")) return "necks.springs." + value;
+  const std::pair<const char*, const char*> blocks[] = {
+      {"substrate contact ", "substrate.contact."}, {"tip contact ", "tip.contact."}, {"contact ", "contact."}, {"neck ", "necks.springs."}};
+  for (const auto& [prefix, key] : blocks) {
+    if (!mode.starts_with(prefix)) continue;
+    const std::string rest = mode.substr(std::string(prefix).size());
+    return key + rest.substr(0, rest.find(' ')) + "." + value;
+  }
+  return "particles.density_kg_m3";
+}
+
+// Refuses springs and dampers whose frequency or rate overflows for the
+// particle mass (the stability check would then compare with NaN and pass).
+void check_time_step_estimate(const dem::TimeStepEstimate& e, double mass_kg, const JsonObject& root) {
+  if (e.non_finite_source.empty() && e.dt_stability_limit_s > 0.0) return;
+  const std::string mode = e.non_finite_source.empty() ? e.limit_source : e.non_finite_source;
+  const bool spring = mode.ends_with(" spring");
+  throw root.error(key_of_mode(mode), "the " + mode + " is out of range for particles of " + number_text(mass_kg) +
+                                          " kg: its " + (spring ? "angular frequency sqrt(k/m)" : "damping rate gamma/m") +
+                                          " is not a finite number, so no time step can resolve it; expected a " +
+                                          (spring ? "stiffness" : "damping") + " many orders of magnitude smaller");
 }
 
 void read_cantilever(const JsonObject& c, afm::Scene& scene) {
@@ -336,11 +396,12 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   }
   if (const auto s = root.optional_object("substrate")) {
     dem::SubstrateParams sub;
-    sub.z_m = s->number_or("z_m", 0.0, Range::any());
+    sub.z_m = s->number_or("z_m", 0.0, kPositionRange);
     if (const auto c = s->optional_object("contact")) sub.contact = read_contact(*c, true);
     if (hamaker && hamaker->has("substrate")) sub.hamaker = read_hamaker(*hamaker, "substrate");
     s->finish();
     scene.dem.substrate = sub;
+    check_above_substrate(scene.dem.positions_m, R, sub.z_m, aggregate, *s, scene.warnings);
   }
   if (const auto a = root.optional_object("air_drag")) {
     dem::AirDragParams air;
@@ -376,6 +437,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     scene.dem.dt_s = time.number("dt_s", Range::positive());
   }
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
+  check_time_step_estimate(dem::estimate_time_step(scene.dem), scene.dem.particles.mass_kg(), root);
   const double dt = dem::time_step_of(scene.dem);
   if (!scene.quasi_static && time.has("steps") && time.has("duration_s")) {
     throw time.error("steps", "give either steps or duration_s, not both");
@@ -389,8 +451,9 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
                                            : time.number("duration_s", Range::positive());
     const double steps = std::ceil(duration / dt);
     if (!(steps >= 0.0 && steps <= 1e15)) {
-      throw time.error("duration_s", "the run would need " + std::to_string(steps) + " steps of " + std::to_string(dt) +
-                                         " s; at most 1e15 are accepted");
+      throw time.error("duration_s", "the run would need " + number_text(steps) + " steps of " + number_text(dt) + " s" +
+                                         (scene.dem.dt_s > 0.0 ? std::string() : " (the automatic time step)") +
+                                         "; at most 1e15 are accepted");
     }
     scene.steps = static_cast<std::uint64_t>(steps);
   }

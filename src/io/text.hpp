@@ -6,6 +6,8 @@
 #include <string>
 #include <string_view>
 
+#include "sootfit/core/message_text.hpp"
+
 namespace sootfit::io::text {
 
 inline std::string lower(std::string s) {
@@ -20,11 +22,11 @@ inline std::string trim(std::string_view s) {
   return std::string(s.substr(first, s.find_last_not_of(" \t\f\v") - first + 1));
 }
 
-// `s`, for quoting input in a message. Built by appends: `"`" + ... + "`"`
-// trips a GCC 12 -Wrestrict false alarm.
+// `s`, for quoting input in a message, cut by truncate_for_message. Built by
+// appends: `"`" + ... + "`"` trips a GCC 12 -Wrestrict false alarm.
 inline std::string backticked(std::string_view s) {
   std::string text = "`";
-  text += s;
+  text += truncate_for_message(s);
   return text += '`';
 }
 

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include "sootfit/io/hdf5_handles.hpp"
+#include "sootfit/core/atomic_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -147,10 +148,10 @@ std::string xml_escape(const std::string& text) {
   return out;
 }
 
-void write_xdmf(const std::string& path, const std::string& h5_name, std::size_t n,
-                const std::vector<double>& times) {
-  std::ofstream out(path, std::ios::trunc);
-  if (!out) throw std::runtime_error("trajectory sidecar " + path + ": cannot create the file");
+// Writes the sidecar to a temporary file for path and returns its name.
+std::string write_xdmf(const std::string& path, const std::string& h5_name, std::size_t n,
+                       const std::vector<double>& times) {
+  return write_temporary(path, [&](std::ostream& out) {
   out.imbue(std::locale::classic());
   out.precision(std::numeric_limits<double>::max_digits10);
   const std::string h5 = xml_escape(h5_name);
@@ -182,8 +183,7 @@ void write_xdmf(const std::string& path, const std::string& h5_name, std::size_t
         << "      </Grid>\n";
   }
   out << "    </Grid>\n  </Domain>\n</Xdmf>\n";
-  out.close();
-  if (!out) throw std::runtime_error("trajectory sidecar " + path + ": write failed");
+  });
 }
 
 }  // namespace
@@ -195,12 +195,12 @@ std::string xdmf_path_for(const std::string& h5_path) {
 struct TrajectoryWriter::Impl {
   Impl(const std::string& path, std::size_t n_particles)
       : h5_path(path),
-        tmp_path(path + ".tmp"),
+        tmp_path(create_temporary_file(path)),
         xdmf_path(xdmf_path_for(path)),
         n(n_particles),
         check("trajectory", path) {}
 
-  std::string h5_path, tmp_path, xdmf_path;
+  std::string h5_path, tmp_path, xdmf_path, xdmf_tmp;
   std::size_t n;
   Checker check;
   Hid file;
@@ -220,7 +220,7 @@ struct TrajectoryWriter::Impl {
     close_hdf5_quietly();
     std::error_code ignored;
     fs::remove(tmp_path, ignored);
-    fs::remove(xdmf_path + ".tmp", ignored);
+    if (!xdmf_tmp.empty()) fs::remove(xdmf_tmp, ignored);
   }
 };
 
@@ -360,10 +360,9 @@ void TrajectoryWriter::close() {
       throw std::runtime_error("trajectory " + w.h5_path +
                                ": an earlier write failed; the file was discarded");
     if (!w.close_hdf5_quietly()) w.check.fail("close " + w.tmp_path);
-    const std::string xdmf_tmp = w.xdmf_path + ".tmp";
-    write_xdmf(xdmf_tmp, fs::path(w.h5_path).filename().string(), w.n, w.times);
+    w.xdmf_tmp = write_xdmf(w.xdmf_path, fs::path(w.h5_path).filename().string(), w.n, w.times);
     const std::pair<std::string, std::string> renames[] = {{w.tmp_path, w.h5_path},
-                                                           {xdmf_tmp, w.xdmf_path}};
+                                                           {w.xdmf_tmp, w.xdmf_path}};
     for (const auto& [from, to] : renames) {
       std::error_code ec;
       fs::rename(from, to, ec);

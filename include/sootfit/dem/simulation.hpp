@@ -80,6 +80,8 @@ class Simulation {
   void compute_forces(double hist_dt);
   void check_stability(double max_speed2, double max_spin2) const;
   void check_rupture_resolved(const NeckBreak& b) const;
+  // What the instability message advises about the time step.
+  std::string step_advice() const;
 
   ParticleProperties particles_;
   double mass_;

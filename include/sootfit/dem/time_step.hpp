@@ -27,6 +27,10 @@ struct TimeStepEstimate {
   double dt_stability_limit_s = 0.0;
   std::string limit_source;          // the mode that sets the limit
   double dt_recommended_s = 0.0;
+  // The first mode whose angular frequency or damping rate is not a finite
+  // number (a stiffness or damping so large, for the particle mass, that it
+  // overflows), e.g. "contact normal spring"; empty when every one is finite.
+  std::string non_finite_source;
 };
 
 inline constexpr double kAccuracyOmegaDt = 0.3;

@@ -40,6 +40,10 @@ struct PreparedCurve {
 struct ModelCurve {
   std::vector<double> force_N;  // at the measured axis points
   std::map<std::string, double> features;
+  // Measured points outside the simulated axis (the model holds its end
+  // values there), and that axis' extent.
+  std::size_t points_outside = 0;
+  double simulated_from = 0.0, simulated_to = 0.0;
 };
 
 // Noise level of a curve from the spread of its point-to-point differences

@@ -8,16 +8,27 @@
 //   fit.png           measured and fitted force of every curve, with residual panels
 //   convergence.png   chi-square of every forward evaluation (log scale)
 //
-// Every file is written to "<name>.tmp" beside its target and renamed onto it,
-// so an interrupted run never leaves a half-written file. Plots are made with
-// gnuplot (found on PATH); when it is missing or fails, the other files are
-// still written and the Markdown says why the plot is missing.
+// The five files are one set, all from one run: each is written to a unique
+// temporary name beside its target first (atomic_file.hpp), and only once all
+// are written are they renamed into place, in the order of kReportFiles
+// (report.md last). A failure before that leaves the earlier set as it was. A
+// plot that could not be made removes the earlier one (it would show another
+// fit). When an incomplete report (interrupted, or out of budget) replaces a
+// complete one, the complete set is moved into report.previous/ first, so the
+// last complete result is kept. Plots are made with gnuplot (found on PATH);
+// when it is missing or fails, the other files are still written and the
+// Markdown says why the plot is missing.
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "sootfit/fit/fit_result.hpp"
 
 namespace sootfit::fit {
+
+// The files of a report set, in the order they are renamed into place.
+inline constexpr const char* kReportFiles[] = {"report.h5", "fit.png", "convergence.png", "report.json", "report.md"};
+// Where a complete report set is kept when an incomplete one replaces it.
+inline constexpr const char* kPreviousReportFolder = "report.previous";
 
 // Where write_fit_report put each file. A plot that could not be made has an
 // empty path (and a warning in the Markdown).
@@ -53,6 +64,11 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
 void write_report_hdf5(const std::string& path, const FitResult& result);
 void write_fit_plot(const std::string& png_path, const FitResult& result);
 void write_convergence_plot(const std::string& png_path, const FitResult& result);
+// The same, up to the rename: each returns the finished temporary file
+// (create_temporary_file) for the caller to commit.
+std::string stage_report_hdf5(const std::string& path, const FitResult& result);
+std::string stage_fit_plot(const std::string& png_path, const FitResult& result);
+std::string stage_convergence_plot(const std::string& png_path, const FitResult& result);
 
 // Throws std::invalid_argument saying what is wrong when the result cannot be
 // reported as it stands: parameter names empty or repeated; a correlation

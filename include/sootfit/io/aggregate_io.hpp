@@ -5,7 +5,8 @@
 //   Mackowski  text, one particle per line `1.  x y z`; the first column is the
 //              particle radius in units of R (always 1), coordinates in units of R.
 //   Vtk        legacy VTK POLYDATA, ASCII; the POINTS section, in units of R.
-//   Xyz        header line `x,y,z` (names may carry a unit suffix: `x_nm`), then
+//   Xyz        header line `x,y,z` (names may carry a length unit: `x_nm`, `x[um]`;
+//              any other unit, such as `x_furlong`, is refused), then
 //              one particle per line, comma or whitespace separated; `#` starts a
 //              comment line. The unit is whatever the caller says it is.
 //

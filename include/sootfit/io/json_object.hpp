@@ -45,8 +45,12 @@ struct JsonSource {
   bool was_set_elsewhere(const std::string& dotted_key) const;
 };
 
-// Parses a whole JSON file; syntax errors name the line and column.
+// Parses a whole JSON file strictly (parse_json_text in json_text.hpp: depth,
+// duplicate keys, NUL bytes, trailing text); every error names the line.
 nlohmann::json parse_json_file(const std::string& path, std::shared_ptr<JsonSource>& source);
+
+// A value as written in a file, for a message: cut by truncate_for_message.
+std::string echoed(const nlohmann::json& value);
 
 class JsonObject {
  public:
