@@ -28,7 +28,7 @@
 # tools/fuzz.sh: about 40 s to build and 10 s of tests.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-subset='^(AggregateIo|MeasuredCurve|SceneReader|FuzzRegression|Saved/FuzzRegression|Collision|Energy|Friction|Hamaker|NeckGraph|Necks|NewtonThirdLaw|PairList|Determinism|Deposition|Stability|Cantilever|CantileverParams|Protocol|Tip)[./]|^Fitter[.](Rejects|Features|Estimate)'
+subset='^(AggregateIo|MeasuredCurve|SceneReader|StrictInput|MessageText|FuzzRegression|Saved/FuzzRegression|Collision|Energy|Friction|Hamaker|NeckGraph|Necks|NewtonThirdLaw|PairList|Determinism|Deposition|Stability|Cantilever|CantileverParams|Protocol|Tip)[./]|^Fitter[.](Rejects|Features|Estimate)'
 mode=subset
 case "${1:-}" in
   '') ;;

@@ -1,3 +1,5 @@
+#include <signal.h>
+
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +21,13 @@ extern "C" void on_stop_signal(int) { stop_requested().store(true); }
 void install_stop_handlers() {
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  // A parent may have started us with them blocked: then a signal sent
+  // before now is pending, and is handled here.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
 }
 
 bool stop_polling_ends() {

@@ -1,6 +1,6 @@
 // write_fit_report: checks the result, writes the whole report set under
-// temporary names, then renames it into place (report.h5, fit.png,
-// convergence.png, report.json, report.md last), keeping a complete report
+// temporary names, then renames it into place (report.json, report.h5,
+// fit.png, convergence.png, report.md last), keeping a complete report
 // that an incomplete one replaces in report.previous/.
 #include "sootfit/fit/report.hpp"
 
@@ -113,6 +113,12 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result) {
   // Every file of the set goes to a temporary name first; a failure here
   // leaves the earlier set as it was.
   PendingFiles set;
+  set.add(write_temporary(paths.json,
+                          [&](std::ostream& out) {
+                            out << report_json(result).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+                                << "\n";
+                          }),
+          paths.json);
   set.add(stage_report_hdf5(paths.hdf5, result), paths.hdf5);
   // The plot warnings go into the Markdown only: report.json keeps the fit's own.
   FitResult shown = result;
@@ -122,12 +128,6 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result) {
     if (!warning.empty()) shown.warnings.push_back(warning);
   set.add(fit_tmp, (base / "fit.png").string());
   set.add(convergence_tmp, (base / "convergence.png").string());
-  set.add(write_temporary(paths.json,
-                          [&](std::ostream& out) {
-                            out << report_json(result).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
-                                << "\n";
-                          }),
-          paths.json);
   const std::string md = report_markdown(shown, fit_tmp.empty() ? "" : "fit.png", convergence_tmp.empty() ? "" : "convergence.png");
   set.add(write_temporary(paths.markdown, [&](std::ostream& out) { out << md; }), paths.markdown);
 

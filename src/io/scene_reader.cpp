@@ -451,7 +451,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
                                            : time.number("duration_s", Range::positive());
     const double steps = std::ceil(duration / dt);
     if (!(steps >= 0.0 && steps <= 1e15)) {
-      throw time.error("duration_s", "the run would need " + number_text(steps) + " steps of " + number_text(dt) + " s" +
+      throw time.error("duration_s", "the run would need " + (std::isfinite(steps) ? number_text(steps) : std::string("more than 1e308")) + " steps of " + number_text(dt) + " s" +
                                          (scene.dem.dt_s > 0.0 ? std::string() : " (the automatic time step)") +
                                          "; at most 1e15 are accepted");
     }

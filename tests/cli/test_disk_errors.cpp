@@ -18,6 +18,7 @@
 
 #include "../support/quick_fit.hpp"
 #include "../support/scratch.hpp"
+#include "sootfit/core/folder_lock.hpp"
 #include "../support/subprocess.hpp"
 
 namespace {
@@ -36,9 +37,12 @@ const std::string kScene = kSource + "/data/scenes/single_particle_pull.json";
 
 using Snapshot = std::map<std::string, std::string>;  // file name -> content
 
+// The outputs in a folder: all files but the folder lock, whose content is
+// the pid of the last run.
 Snapshot snapshot(const fs::path& dir) {
   Snapshot files;
-  for (const std::string& name : sootfit::test::file_names(dir)) files[name] = slurp(dir / name);
+  for (const std::string& name : sootfit::test::file_names(dir))
+    if (name != sootfit::kFolderLockName) files[name] = slurp(dir / name);
   return files;
 }
 
@@ -150,18 +154,17 @@ TEST(DiskErrors, FitReportBeyondTheFileSizeLimitKeepsTheEarlierReport) {
   expect_unchanged(before, out);
 }
 
-// report.h5 (about 130 kB) is over a 16 kB limit: report.json is replaced by a
-// complete new one, report.h5 and the files after it stay as they were.
-TEST(DiskErrors, FitHdf5ReportBeyondTheFileSizeLimitKeepsTheEarlierOne) {
+// report.h5 (about 130 kB) is over a 16 kB limit: the report set is one, so
+// no file of it is replaced (report.json used to be replaced by a new one
+// beside the old report.h5).
+TEST(DiskErrors, FitHdf5ReportBeyondTheFileSizeLimitKeepsTheEarlierSet) {
   const ScratchDir dir("disk_errors");
   const fs::path out = dir / "report";
   ASSERT_EQ(fit(dir, out).exit_code, 4);
-  Snapshot before = snapshot(out);
+  const Snapshot before = snapshot(out);
 
   const RunResult r = fit(dir, out, ChildOptions{16 << 10});
   expect_one_error_line_naming(r, out / "report.h5");
-  EXPECT_NO_THROW(json::parse(slurp(out / "report.json")));
-  before["report.json"] = slurp(out / "report.json");
   expect_unchanged(before, out);
 }
 

@@ -12,6 +12,7 @@
 // 20 ms per forward run. The fit configurations apply the same overrides, so
 // the model at the truth is exactly the noiseless curve.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -760,6 +761,148 @@ TEST_F(Fitter, EstimateNoiseIgnoresRampAndSteps) {
     f.push_back(-1e-9 + 2e-13 * i + step + kNoise * rng.normal());
   }
   EXPECT_NEAR(fit::estimate_noise(f), kNoise, 0.1 * kNoise);
+}
+
+// ---- hardening (issue 17): refusals and warnings of the fit itself.
+
+// The message of an InputError from making the forward model (the checks that
+// need the curves read), or "" with a failure when there is none.
+std::string model_error(const std::string& path) {
+  const fit::FitConfig config = fit::read_fit_config(path);
+  try {
+    const fit::ForwardModel model(config);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "the forward model of " << path << " was made without an error";
+  return "";
+}
+
+// A SIGINT during the covariance runs after the last stage (here: the stop
+// flag set as soon as the stage reports its end) cuts those runs short. The
+// result must be incomplete and say so; it must not be complete with null
+// standard errors and "not identifiable" verdicts drawn from failed runs.
+TEST_F(Fitter, StopDuringTheCovarianceRunsGivesAnIncompleteResult) {
+  const fit::FitConfig config = fit::read_fit_config(
+      write_config("stop_in_covariance", base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}}))));
+  ASSERT_TRUE(config.covariance);
+  std::atomic<bool> stop{false};
+  fit::FitOptions options;
+  options.stop = &stop;
+  options.log = [&](const std::string& line) {
+    if (line.rfind("LN_BOBYQA:", 0) == 0) stop = true;  // the stage is done: the covariance runs come next
+  };
+  const fit::FitResult r = fit::run_fit(config, options);
+  EXPECT_FALSE(r.statistics.complete) << r.statistics.termination;
+  EXPECT_TRUE(contains(r.statistics.termination, "covariance: interrupted")) << r.statistics.termination;
+  for (const std::string& w : r.warnings) EXPECT_FALSE(contains(w, "not identifiable")) << w;
+  for (const fit::ParameterResult& p : r.parameters) {
+    EXPECT_TRUE(p.identifiable) << p.name << ": no verdict can be drawn from interrupted runs";
+    EXPECT_TRUE(std::isnan(p.stderr_)) << p.name;
+  }
+}
+
+// An NLopt stage that steps to a value the scene refuses (a negative friction
+// coefficient) stops with the scene's error naming the key, as a Ceres stage
+// does: exit code 2, the message on stderr, and no report (NLopt used to turn
+// the exception into "nlopt failure", exit code 1).
+TEST_F(Fitter, NloptStageSteppingToARefusedValueExitsWith2NamingTheKey) {
+  for (const std::string method : {"LN_BOBYQA", "ceres"}) {
+    SCOPED_TRACE(method);
+    json config = base_config(json::array({{{"method", method}, {"max_evaluations", 20}}}));
+    config["parameters"] = {{"contact.sliding.mu", {{"initial", 0.0}, {"lower", -1.0}, {"upper", 1.0}, {"scale", "linear"}}}};
+    config["optimizer"]["threads"] = 1;
+    const std::string name = "refused_step_" + method;
+    const std::string path = write_config(name, config);
+    const RunResult r = run_sootfit({"fit", path, "-q"}, dir_ / name);
+    ASSERT_GE(r.exit_code, 0) << "killed by a signal";
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, "key 'contact.sliding.mu'")) << r.err;
+    EXPECT_FALSE(contains(r.err, "nlopt failure")) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / name / "report.json")) << "a refused fit writes no report";
+  }
+}
+
+// Measured times 1000 times longer than the run (time_scale 1000: the model's
+// axis is divided by it): the fit goes on, and the report warns.
+TEST_F(Fitter, CurveMostlyOutsideTheSimulatedRunIsWarned) {
+  json config = base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 1}}}));
+  config["curves"][0]["time_scale"] = 1000.0;
+  config["optimizer"]["covariance"] = false;
+  const fit::FitResult r = fit("outside_axis", config);
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned = warned || contains(w, "outside the simulated run");
+  EXPECT_TRUE(warned) << "no warning among " << json(r.warnings).dump(1);
+}
+
+// One feature for two parameters: the fit would be underdetermined.
+TEST_F(Fitter, RejectsFewerResidualsThanParameters) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["residual"] = {{"kind", "features"}, {"features", {"impulse_of_detachment_N_s"}}};
+  const std::string message = model_error(write_config("too_few_residuals", config));
+  EXPECT_TRUE(contains(message, "key 'parameters'")) << message;
+  EXPECT_TRUE(contains(message, "2 parameters are fitted to 1 features")) << message;
+}
+
+// A curve of one point (one row of data) cannot be fitted.
+TEST_F(Fitter, RejectsAOnePointCurve) {
+  const fs::path curve = dir_ / "one_point.csv";
+  std::ofstream(curve) << "time_s,force_N\n1e-9,-1e-10\n";
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0]["file"] = curve.string();
+  config["parameters"].erase("hamaker.tip.A_J");
+  const std::string message = model_error(write_config("one_point", config));
+  EXPECT_TRUE(contains(message, curve.string())) << message;
+  EXPECT_TRUE(contains(message, "1 point: expected at least 2")) << message;
+}
+
+// noise_N = 1e-300 N: (1e-9 N / 1e-300 N)^2 overflows, and chi-square with it.
+TEST_F(Fitter, RejectsANoiseLevelThatOverflowsTheChiSquare) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0]["noise_N"] = 1e-300;
+  const std::string message = model_error(write_config("tiny_noise", config));
+  EXPECT_TRUE(contains(message, "key 'curves.0.noise_N'")) << message;
+  EXPECT_TRUE(contains(message, "1e-300 N")) << message;
+  EXPECT_TRUE(contains(message, "overflows")) << message;
+}
+
+// A key given twice: JSON leaves open which one counts, so neither does.
+TEST_F(Fitter, RejectsADuplicateKeyNamingItsLine) {
+  const fs::path folder = dir_ / "duplicate_key";
+  fs::create_directories(folder);
+  const std::string text = base_config(json::array({{{"method", "ceres"}}})).dump(2);
+  const std::string doubled = std::string(text).insert(text.find("\"residual\""), "\"residual\": {},\n  ");
+  const fs::path path = folder / "fit.json";
+  std::ofstream(path) << doubled;
+  try {
+    fit::read_fit_config(path.string());
+    ADD_FAILURE() << "a duplicate key was accepted";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    const int line = 1 + static_cast<int>(std::count(doubled.begin(), doubled.begin() + static_cast<std::ptrdiff_t>(doubled.rfind("\"residual\"")), '\n'));
+    EXPECT_TRUE(contains(message, path.string() + ": line " + std::to_string(line) + ":")) << message;
+    EXPECT_TRUE(contains(message, "\"residual\" appears twice")) << message;
+  }
+}
+
+// A missing scene names the configuration and its key, not only the scene;
+// a folder where a file should be is called a folder.
+TEST_F(Fitter, RejectsAMissingSceneOrAFolderForAFileNamingTheKey) {
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["scene"] = "no_such_scene.json";
+  std::string message = config_error("missing_scene", config);
+  EXPECT_TRUE(contains(message, (dir_ / "missing_scene" / "fit.json").string() + ": key 'scene'")) << message;
+  EXPECT_TRUE(contains(message, "no such scene file")) << message;
+
+  config = base_config(json::array({{{"method", "ceres"}}}));
+  config["scene"] = ".";
+  message = config_error("folder_scene", config);
+  EXPECT_TRUE(contains(message, "key 'scene'") && contains(message, "is a directory")) << message;
+
+  config = base_config(json::array({{{"method", "ceres"}}}));
+  config["curves"][0]["file"] = ".";
+  message = config_error("folder_curve", config);
+  EXPECT_TRUE(contains(message, "key 'curves.0.file'") && contains(message, "is a directory")) << message;
 }
 
 }  // namespace

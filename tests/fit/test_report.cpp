@@ -537,4 +537,34 @@ TEST_F(FitReport, InconsistentResultIsRejectedBeforeWriting) {
   EXPECT_TRUE(fs::is_empty(dir_));
 }
 
+// An interrupted re-run (incomplete result, no curves simulated again) into
+// a folder with a complete report: the complete set moves to report.previous/
+// whole, and the new set has no fit.png of the earlier run beside it.
+TEST_F(FitReport, IncompleteReportKeepsTheCompleteOneInReportPrevious) {
+  const FitResult complete = sample_result();
+  write_fit_report(dir_.string(), complete);
+  const std::string complete_json = slurp(dir_ / "report.json"), complete_md = slurp(dir_ / "report.md");
+  ASSERT_TRUE(fs::exists(dir_ / "fit.png"));
+
+  FitResult interrupted = sample_result();
+  interrupted.statistics.complete = false;
+  interrupted.statistics.termination = "interrupted: best point so far";
+  interrupted.curves.clear();
+  const ReportPaths paths = write_fit_report(dir_.string(), interrupted);
+  EXPECT_TRUE(paths.fit_plot.empty());
+  EXPECT_FALSE(fs::exists(dir_ / "fit.png")) << "the earlier run's plot beside the new report";
+  EXPECT_EQ(json::parse(slurp(dir_ / "report.json"))["statistics"]["complete"], false);
+
+  const fs::path previous = dir_ / "report.previous";
+  EXPECT_EQ(slurp(previous / "report.json"), complete_json);
+  EXPECT_EQ(slurp(previous / "report.md"), complete_md);
+  EXPECT_TRUE(is_png(previous / "fit.png"));
+  EXPECT_TRUE(fs::exists(previous / "report.h5"));
+  EXPECT_EQ(leftovers(dir_), std::vector<std::string>{});
+
+  // A second incomplete run keeps the complete one, not the first incomplete one.
+  write_fit_report(dir_.string(), interrupted);
+  EXPECT_EQ(slurp(previous / "report.json"), complete_json);
+}
+
 }  // namespace

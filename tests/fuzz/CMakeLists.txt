@@ -36,8 +36,8 @@ add_compile_options(-fno-math-errno)
 # that comes to call code in another file gives an undefined reference when
 # the harnesses link: add that file here.
 set(SOOTFIT_FUZZ_LIB_SOURCES
-  src/core/atomic_file.cpp src/core/number_text.cpp src/core/resource_limits.cpp
-  src/io/aggregate_io.cpp src/io/json_object.cpp src/io/measured_curve.cpp
+  src/core/atomic_file.cpp src/core/message_text.cpp src/core/number_text.cpp src/core/resource_limits.cpp
+  src/io/aggregate_io.cpp src/io/json_object.cpp src/io/json_text.cpp src/io/measured_curve.cpp
   src/io/scene_blocks.cpp src/io/scene_reader.cpp
   src/dem/air_drag.cpp src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
   src/dem/necks.cpp src/dem/bonded_contact_necks.cpp src/dem/connector_spring_necks.cpp
@@ -70,6 +70,7 @@ if(SOOTFIT_FUZZ_READER_TESTS)
   add_executable(sootfit_reader_tests
     ${SOOTFIT_ROOT}/tests/io/test_aggregate_io.cpp ${SOOTFIT_ROOT}/tests/io/test_measured_curve.cpp
     ${SOOTFIT_ROOT}/tests/io/test_scene_reader.cpp ${SOOTFIT_ROOT}/tests/io/test_fuzz_regressions.cpp
+    ${SOOTFIT_ROOT}/tests/io/test_strict_input.cpp
     ${SOOTFIT_ROOT}/tests/support/scratch.cpp)
   target_compile_definitions(sootfit_reader_tests PRIVATE
     SOOTFIT_SHARED_DATA_DIR="${SOOTFIT_ROOT}/../shared/data" SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")

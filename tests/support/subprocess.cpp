@@ -5,6 +5,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <pthread.h>
+
 #include <csignal>
 #include <stdexcept>
 #include <thread>
@@ -49,14 +51,23 @@ Child::Child(const std::vector<std::string>& args, const std::filesystem::path& 
   if (limit_address_space)
     address_space.rlim_cur = address_space.rlim_max = *options.address_space_limit_bytes;
 
+  // The stop signals are blocked across fork, so that one sent as soon as the
+  // constructor returns reaches the child with the mask it is meant to have.
+  sigset_t stop_signals, parent_mask;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  ::pthread_sigmask(SIG_BLOCK, &stop_signals, &parent_mask);
   pid_ = ::fork();
+  if (pid_ != 0) ::pthread_sigmask(SIG_SETMASK, &parent_mask, nullptr);
   if (pid_ < 0) throw std::runtime_error("fork failed");
   if (pid_ == 0) {
-    sigset_t none;
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    sigset_t mask;
+    sigemptyset(&mask);
+    if (options.stop_signals_blocked) mask = stop_signals;
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
+    ::sigprocmask(SIG_SETMASK, &mask, nullptr);
     const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (o < 0 || e < 0) ::_exit(126);

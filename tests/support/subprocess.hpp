@@ -21,6 +21,11 @@ struct ChildOptions {
   // The child's working directory (relative arguments are read from there);
   // the test's own when unset. The child exits with 126 if it cannot change to it.
   std::optional<std::filesystem::path> working_dir;
+  // Starts the child with SIGINT and SIGTERM blocked: a signal sent at once
+  // stays pending until the program unblocks them (sootfit does so first
+  // thing in main), so that a test can stop it "at the very start" without
+  // racing the program's start-up.
+  bool stop_signals_blocked = false;
 };
 
 // How a child ended: its exit code, or the signal that killed it.

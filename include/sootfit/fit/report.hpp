@@ -26,7 +26,7 @@
 namespace sootfit::fit {
 
 // The files of a report set, in the order they are renamed into place.
-inline constexpr const char* kReportFiles[] = {"report.h5", "fit.png", "convergence.png", "report.json", "report.md"};
+inline constexpr const char* kReportFiles[] = {"report.json", "report.h5", "fit.png", "convergence.png", "report.md"};
 // Where a complete report set is kept when an incomplete one replaces it.
 inline constexpr const char* kPreviousReportFolder = "report.previous";
 
