@@ -138,8 +138,8 @@ dem::NeckSetup read_necks(const JsonObject& block, const std::vector<Vec3>& x, d
       const int i = entry[0].get<int>(), j = entry[1].get<int>();
       const double gap = (x[i] - x[j]).norm() - 2.0 * radius_m;
       if (std::abs(gap) >= d_crit) {
-        throw block.error("list", "particles " + echoed(entry) + " do not touch (gap " + std::to_string(gap * 1e9) +
-                                      " nm, d_crit " + std::to_string(d_crit * 1e9) + " nm)");
+        throw block.error("list", "particles " + echoed(entry) + " do not touch (gap " + number_text(gap * 1e9) +
+                                      " nm, d_crit " + number_text(d_crit * 1e9) + " nm)");
       }
       pairs.emplace_back(std::min(i, j), std::max(i, j));
     }

@@ -139,7 +139,7 @@ std::vector<Vec3> read_positions(const JsonObject& a, const std::string& scene_p
   what << "particles " << worst_pair.first << " and " << worst_pair.second << " of " << resolved.string()
        << " overlap by " << 100.0 * worst << " % of the diameter";
   if (worst > max_overlap) {
-    throw a.error("file", what.str() + "; at most " + std::to_string(100.0 * max_overlap) +
+    throw a.error("file", what.str() + "; at most " + number_text(100.0 * max_overlap, 3) +
                               " % is allowed (aggregate.max_overlap_fraction)");
   }
   if (worst > 0.005) warnings.push_back(what.str());
