@@ -38,7 +38,7 @@ add_compile_options(-fno-math-errno)
 set(SOOTFIT_FUZZ_LIB_SOURCES
   src/core/atomic_file.cpp src/core/message_text.cpp src/core/number_text.cpp src/core/resource_limits.cpp
   src/io/aggregate_io.cpp src/io/json_object.cpp src/io/json_text.cpp src/io/measured_curve.cpp
-  src/io/scene_blocks.cpp src/io/scene_reader.cpp
+  src/io/scene_blocks.cpp src/io/scene_checks.cpp src/io/scene_reader.cpp
   src/dem/air_drag.cpp src/dem/hamaker.cpp src/dem/neck_graph.cpp src/dem/pair_list.cpp src/dem/time_step.cpp
   src/dem/necks.cpp src/dem/bonded_contact_necks.cpp src/dem/connector_spring_necks.cpp
   src/afm/protocol.cpp src/afm/tip.cpp

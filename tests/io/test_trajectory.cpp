@@ -121,6 +121,19 @@ class Trajectory : public ::testing::Test {
   }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
+  // The targets of the temporary files in the folder ("run.h5" for run.h5.<pid>.<random>.tmp).
+  std::vector<std::string> temporaries() const {
+    std::vector<std::string> out;
+    for (const auto& entry : fs::directory_iterator(dir_)) {
+      const std::string name = entry.path().filename().string();
+      if (!name.ends_with(".tmp")) continue;
+      const std::string without = name.substr(0, name.size() - 4);
+      const std::string target = without.substr(0, without.rfind('.'));
+      out.push_back(target.substr(0, target.rfind('.')));
+    }
+    return out;
+  }
+
   // Writes the sample (kFrames frames) to name and closes it.
   std::string write_sample(const std::string& name) const {
     TrajectoryWriter writer(path(name), sample_info());
@@ -216,17 +229,17 @@ TEST_F(Trajectory, XdmfSidecarHasOneGridPerFrame) {
     EXPECT_NE(entry.path().extension(), ".tmp") << entry.path();
 }
 
-// Until close() the data go to a .tmp file; the previous file at h5_path stays untouched.
+// Until close() the data go to a temporary file (run.h5.<pid>.<random>.tmp);
+// the previous file at h5_path stays untouched.
 TEST_F(Trajectory, FinalPathIsReplacedOnlyByClose) {
   std::ofstream(path("run.h5")) << "previous";
   TrajectoryWriter writer(path("run.h5"), sample_info());
   append_frame(writer, 0);
-  EXPECT_TRUE(fs::exists(path("run.h5.tmp")));
+  EXPECT_EQ(temporaries(), std::vector<std::string>{"run.h5"});
   EXPECT_EQ(slurp(path("run.h5")), "previous");
   writer.close();
   EXPECT_GT(H5Fis_hdf5(path("run.h5").c_str()), 0);
-  EXPECT_FALSE(fs::exists(path("run.h5.tmp")));
-  EXPECT_FALSE(fs::exists(path("run.xdmf.tmp")));
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
   EXPECT_NO_THROW(writer.close());  // a second close does nothing
   EXPECT_THROW(append_frame(writer, 1), std::logic_error);
 }
@@ -245,7 +258,7 @@ TEST_F(Trajectory, DestructorWithoutCloseLeavesAValidFile) {
       read_dataset<double>(file.id, "/particles/aggregate/position/value", H5T_NATIVE_DOUBLE);
   EXPECT_EQ(value.shape, (std::vector<hsize_t>{2, kParticles, 3}));
   EXPECT_EQ(count_of(slurp(path("partial.xdmf")), "GridType=\"Uniform\""), 2u);
-  EXPECT_FALSE(fs::exists(path("partial.h5.tmp")));
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
 }
 
 // A missing directory: std::runtime_error naming the path, nothing created.
