@@ -45,6 +45,21 @@ CLI::Option* thread_count(CLI::Option* option) {
       ""));
 }
 
+std::map<std::string, double> parse_truth(const std::vector<std::string>& items) {
+  std::map<std::string, double> truth;
+  for (const std::string& t : items) {
+    const std::size_t eq = t.find('=');
+    const std::string where = "--truth " + truncate_for_message(t);
+    if (eq == std::string::npos || eq == 0) throw InputError(kCommandLine, where, "expected name=number");
+    try {
+      truth[t.substr(0, eq)] = std::stod(t.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw InputError(kCommandLine, where, "expected name=number");
+    }
+  }
+  return truth;
+}
+
 void check_fractal_target(const dem::AggregateTarget& t, const std::string& radius_option) {
   if (t.n < 2) throw InputError(kCommandLine, "-n", "expected at least 2 particles, got " + std::to_string(t.n));
   if (const auto problem = limits::generator_problem(t.n)) throw InputError(kCommandLine, "-n", *problem);

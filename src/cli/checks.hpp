@@ -1,6 +1,7 @@
 #pragma once
 // Checks of command-line values shared by the subcommands: each failure is an
 // InputError that names the option and says what is expected (exit code 2).
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ CLI::Option* non_negative(CLI::Option* option);
 // cores), the range of a fit configuration's optimizer.threads. Returns the option.
 inline constexpr int kMaxThreads = 1024;
 CLI::Option* thread_count(CLI::Option* option);
+
+// The values of --truth name=number (recover, study pipelines); throws an
+// InputError naming the item when one is not of that form.
+std::map<std::string, double> parse_truth(const std::vector<std::string>& items);
 
 // A fractal target within what the generator accepts: N from 2 up to the
 // resource limit (-n), Df in (1, 3) (--df), kf positive (--kf), R in

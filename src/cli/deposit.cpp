@@ -22,6 +22,7 @@
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/dem/time_step.hpp"
@@ -91,12 +92,12 @@ dem::Vec3 parse_rotation(const std::string& text) {
     }
     while (used < part.size() && std::isspace(static_cast<unsigned char>(part[used]))) ++used;
     if (part.empty() || used != part.size() || !std::isfinite(v)) {
-      throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+      throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + truncate_for_message(text) + "'");
     }
     values.push_back(v);
   }
   if (values.size() != 3) {
-    throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+    throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + truncate_for_message(text) + "'");
   }
   return {values[0], values[1], values[2]};
 }

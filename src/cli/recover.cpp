@@ -26,17 +26,7 @@ struct RecoverOptions {
 int run_recover(const RecoverOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
   fit::RecoveryOptions options;
-  for (const std::string& t : o.truth) {
-    const std::size_t eq = t.find('=');
-    double value = 0;
-    try {
-      value = std::stod(t.substr(eq + 1));
-    } catch (const std::exception&) {
-      throw InputError("command line", "--truth " + t, "expected name=number");
-    }
-    if (eq == std::string::npos) throw InputError("command line", "--truth " + t, "expected name=number");
-    options.truth[t.substr(0, eq)] = value;
-  }
+  options.truth = parse_truth(o.truth);
   if (o.seeds < 1) throw InputError("command line", "--seeds", "expected at least 1 seed");
   if (!(o.noise_N >= 0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
   if (!(o.finer_dt >= 1.0)) throw InputError("command line", "--finer-dt", "expected a factor >= 1");

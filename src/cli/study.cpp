@@ -65,20 +65,6 @@ int run_fidelity(FidelityArgs& a) {
   return study.complete ? 0 : 130;
 }
 
-std::map<std::string, double> parse_truth(const std::vector<std::string>& items) {
-  std::map<std::string, double> truth;
-  for (const std::string& t : items) {
-    const std::size_t eq = t.find('=');
-    if (eq == std::string::npos || eq == 0) throw InputError("command line", "--truth " + t, "expected name=number");
-    try {
-      truth[t.substr(0, eq)] = std::stod(t.substr(eq + 1));
-    } catch (const std::exception&) {
-      throw InputError("command line", "--truth " + t, "expected name=number");
-    }
-  }
-  return truth;
-}
-
 int run_pipelines(const PipelineArgs& a) {
   const fit::FitConfig config = fit::read_fit_config(a.config);
   if (a.seeds < 1) throw InputError("command line", "--seeds", "expected at least 1 seed");

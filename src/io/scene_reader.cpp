@@ -46,7 +46,8 @@ void set_dotted(json& document, const std::string& dotted_key, const json& value
   while (std::getline(parts, part, '.')) path.push_back(part);
   for (std::size_t k = 0; k < path.size(); ++k) {
     if (!node->is_object()) {
-      throw InputError(file, "key '" + walked + "'", "cannot set '" + dotted_key + "': not a JSON object");
+      throw InputError(file, "key '" + truncate_for_message(walked) + "'",
+                       "cannot set '" + truncate_for_message(dotted_key) + "': not a JSON object");
     }
     walked += (walked.empty() ? "" : ".") + path[k];
     if (k + 1 == path.size()) {
