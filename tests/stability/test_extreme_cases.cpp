@@ -708,4 +708,23 @@ TEST_F(Extreme, InstabilityMessageNamesWhatSetsTheLimit) {
   }
 }
 
+// A particle started deep inside the substrate (allowed here by
+// aggregate.max_overlap_fraction = 1) is thrown off at the automatic step.
+// The message must not advise "try dt <= X" with X the step already in use:
+// it says that a smaller step is unlikely to help, and points at the start.
+TEST_F(Extreme, InstabilityAtTheRecommendedStepBlamesTheStartNotTheStep) {
+  const afm::Scene scene =
+      load("single_particle_pull.json", {"aggregate.max_overlap_fraction=1", set("substrate.z_m", 1.5 * kR)});
+  try {
+    afm::Experiment experiment(scene);
+    experiment.run();
+    FAIL() << "expected InstabilityError";
+  } catch (const InstabilityError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.find("try dt <="), std::string::npos) << message;
+    EXPECT_NE(message.find("already at most the recommended one"), std::string::npos) << message;
+    EXPECT_NE(message.find("starting positions"), std::string::npos) << message;
+  }
+}
+
 }  // namespace
