@@ -22,6 +22,7 @@
 #include "sootfit/afm/deposition.hpp"
 #include "sootfit/core/atomic_file.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/aggregate_generator.hpp"
 #include "sootfit/dem/time_step.hpp"
@@ -66,8 +67,8 @@ struct DepositCliOptions {
 // found this way is read normally, so that the reader reports what is wrong.
 double scene_radius(const std::string& path, const std::vector<io::SceneOverride>& overrides) {
   try {
-    std::ifstream in(path);
-    json document = json::parse(in);
+    std::shared_ptr<io::JsonSource> source;
+    json document = io::parse_json_file(path, source);
     for (const io::SceneOverride& o : overrides) io::set_dotted(document, o.key, o.value, path);
     const json* r = io::find_dotted(document, "particles.radius_m");
     if (r && r->is_number() && r->get<double>() > 0.0 && std::isfinite(r->get<double>())) return r->get<double>();
@@ -91,12 +92,12 @@ dem::Vec3 parse_rotation(const std::string& text) {
     }
     while (used < part.size() && std::isspace(static_cast<unsigned char>(part[used]))) ++used;
     if (part.empty() || used != part.size() || !std::isfinite(v)) {
-      throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+      throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + truncate_for_message(text) + "'");
     }
     values.push_back(v);
   }
   if (values.size() != 3) {
-    throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + text + "'");
+    throw InputError(kCommandLine, "--rotation", "expected three numbers ax,ay,az (a rotation vector in rad), got '" + truncate_for_message(text) + "'");
   }
   return {values[0], values[1], values[2]};
 }
@@ -270,7 +271,6 @@ int run_deposit(const DepositCliOptions& o) {
                    p.ke_per_particle_J, static_cast<unsigned long long>(p.quiet_steps), p.wall_s, limit_eta_s);
     };
   }
-  install_stop_handlers();
   options.stop = &stop_requested();
   const afm::DepositionResult result = afm::deposit(scene, options);
 

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/fit/fit_check.hpp"
 #include "sootfit/fit/fitter.hpp"
@@ -52,8 +53,7 @@ int run_fit_command(const FitCommandOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
   if (o.check) return run_fit_check(config, o);
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
-  create_output_folder(dir);
-  install_stop_handlers();
+  const FolderLock lock = lock_output_folder(dir);
   fit::FitOptions options;
   options.threads = o.threads;
   options.stop = &stop_requested();
@@ -94,7 +94,7 @@ Command add_fit(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("fit", "Fit scene parameters to measured force curves (Ceres and NLopt)");
   sub->add_option("config", o->config, "Fit configuration (fits/<name>/fit.json; format in fits/README.md)")->required();
   sub->add_option("-o,--out", o->out_dir, "Report folder (default: the configuration's folder)");
-  sub->add_option("-j,--threads", o->threads, "Parallel forward runs (default: the configuration's, else all cores)");
+  thread_count(sub->add_option("-j,--threads", o->threads, "Parallel forward runs, 0 to 1024 (default: the configuration's, else all cores)"));
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   sub->add_flag("--check", o->check,
                 "Read everything, run one forward run per curve, print the cost, the projected time of the whole fit "

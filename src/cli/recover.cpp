@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/recovery.hpp"
@@ -25,17 +26,7 @@ struct RecoverOptions {
 int run_recover(const RecoverOptions& o) {
   const fit::FitConfig config = fit::read_fit_config(o.config);
   fit::RecoveryOptions options;
-  for (const std::string& t : o.truth) {
-    const std::size_t eq = t.find('=');
-    double value = 0;
-    try {
-      value = std::stod(t.substr(eq + 1));
-    } catch (const std::exception&) {
-      throw InputError("command line", "--truth " + t, "expected name=number");
-    }
-    if (eq == std::string::npos) throw InputError("command line", "--truth " + t, "expected name=number");
-    options.truth[t.substr(0, eq)] = value;
-  }
+  options.truth = parse_truth(o.truth);
   if (o.seeds < 1) throw InputError("command line", "--seeds", "expected at least 1 seed");
   if (!(o.noise_N >= 0)) throw InputError("command line", "--noise", "expected a noise level >= 0 N");
   if (!(o.finer_dt >= 1.0)) throw InputError("command line", "--finer-dt", "expected a factor >= 1");
@@ -44,9 +35,8 @@ int run_recover(const RecoverOptions& o) {
   options.finer_dt_factor = o.finer_dt;
   options.threads = o.threads;
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
-  create_output_folder(dir);
+  const FolderLock lock = lock_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
-  install_stop_handlers();
   options.stop = &stop_requested();
   if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "recover: " << line << "\n"; };
   const fit::RecoveryResult result = fit::run_recovery(config, options);
@@ -67,7 +57,7 @@ Command add_recover(CLI::App& app) {
   sub->add_option("--seeds", o->seeds, "Number of noise seeds (fits)");
   sub->add_option("--finer-dt", o->finer_dt, "Model mismatch: make the data with dt divided by this factor");
   sub->add_option("-o,--out", o->out_dir, "Folder of recovery.md and recovery.json (default: the configuration's)");
-  sub->add_option("-j,--threads", o->threads, "Parallel forward runs");
+  thread_count(sub->add_option("-j,--threads", o->threads, "Parallel forward runs, 0 to 1024 (0: all cores)"));
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   return [sub, o]() { return sub->parsed() ? run_recover(*o) : -1; };
 }

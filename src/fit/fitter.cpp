@@ -277,11 +277,20 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   if (config.covariance && !interrupted) {
     out.stages.push_back({"covariance", objective.evaluations()});
     cov = covariance_at(objective, u, step);
-    for (const std::string& w : cov->warnings) out.warnings.push_back(w);
-    if (config.scale_covariance && std::isfinite(s.reduced_chi_square)) {
-      s.covariance_scaled = true;
-      s.covariance_scale = s.reduced_chi_square;
-      cov->scaled *= s.covariance_scale;
+    if (objective.stop_requested()) {
+      // Its runs were cut short: the Jacobian is of failed runs, and its
+      // "not identifiable" verdicts and null errors would be false.
+      cov.reset();
+      interrupted = true;
+      termination += (termination.empty() ? "" : "; ") + std::string("covariance: interrupted");
+      out.warnings.push_back("interrupted during the covariance runs: no standard errors or correlations");
+    } else {
+      for (const std::string& w : cov->warnings) out.warnings.push_back(w);
+      if (config.scale_covariance && std::isfinite(s.reduced_chi_square)) {
+        s.covariance_scaled = true;
+        s.covariance_scale = s.reduced_chi_square;
+        cov->scaled *= s.covariance_scale;
+      }
     }
   }
   fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);

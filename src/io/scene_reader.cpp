@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sootfit/core/message_text.hpp"
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/core/resource_limits.hpp"
 #include "sootfit/dem/neck_graph.hpp"
@@ -13,7 +14,9 @@
 #include "sootfit/dem/time_step.hpp"
 #include "sootfit/io/aggregate_io.hpp"
 #include "sootfit/io/json_object.hpp"
+#include "sootfit/io/json_text.hpp"
 #include "sootfit/io/scene_blocks.hpp"
+#include "scene_checks.hpp"
 
 namespace sootfit::io {
 
@@ -23,14 +26,14 @@ using dem::Vec3;
 SceneOverride SceneOverride::parse(const std::string& assignment) {
   const std::size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw InputError("command line", "'" + assignment + "'", "expected dotted.key=value");
+    throw InputError("command line", "'" + truncate_for_message(assignment) + "'", "expected dotted.key=value");
   }
   SceneOverride o{assignment.substr(0, eq), json()};
   const std::string text = assignment.substr(eq + 1);
   try {
-    o.value = json::parse(text);
-  } catch (const json::exception&) {
-    o.value = text;
+    o.value = parse_json_text(text, "command line: --set " + truncate_for_message(o.key));
+  } catch (const JsonSyntaxError&) {
+    o.value = text;  // not JSON: a string (too deep, or a key twice, is refused)
   }
   return o;
 }
@@ -43,7 +46,8 @@ void set_dotted(json& document, const std::string& dotted_key, const json& value
   while (std::getline(parts, part, '.')) path.push_back(part);
   for (std::size_t k = 0; k < path.size(); ++k) {
     if (!node->is_object()) {
-      throw InputError(file, "key '" + walked + "'", "cannot set '" + dotted_key + "': not a JSON object");
+      throw InputError(file, "key '" + truncate_for_message(walked) + "'",
+                       "cannot set '" + truncate_for_message(dotted_key) + "': not a JSON object");
     }
     walked += (walked.empty() ? "" : ".") + path[k];
     if (k + 1 == path.size()) {
@@ -137,12 +141,16 @@ AggregateGeometry read_positions(const JsonObject& a, const std::string& scene_p
   what << "particles " << worst_pair.first << " and " << worst_pair.second << " of " << resolved.string()
        << " overlap by " << 100.0 * worst << " % of the diameter";
   if (worst > max_overlap) {
-    throw a.error("file", what.str() + "; at most " + std::to_string(100.0 * max_overlap) +
+    throw a.error("file", what.str() + "; at most " + number_text(100.0 * max_overlap, 3) +
                               " % is allowed (aggregate.max_overlap_fraction)");
   }
   if (worst > 0.005) warnings.push_back(what.str());
   return geometry;
 }
+
+// The positions a scene may place things at: within 1 m of the origin, like
+// the particles (read_positions), so that every distance stays finite.
+const Range kPositionRange{-1.0, 1.0};
 
 // Particles that no other particle covers from above, the candidates for the probe.
 std::vector<int> uncovered_particles(const std::vector<Vec3>& x, double radius) {
@@ -166,12 +174,12 @@ afm::LinearProfile read_linear_profile(const JsonObject& p, double z0, double pr
   if (p.has("turnaround_s")) {
     lp.turnaround_z_m = z0 - lp.approach_speed_m_s * p.number("turnaround_s", Range::non_negative());
   } else {
-    lp.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    lp.turnaround_z_m = probe_top - p.number("indentation_m", kPositionRange);
     if (lp.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
   }
   lp.dwell_s = p.number_or("dwell_s", 0.0, Range::non_negative());
   lp.retract_speed_m_s = p.number_or("retract_speed_m_s", lp.approach_speed_m_s, Range::positive());
-  lp.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  lp.final_z_m = p.number_or("final_height_m", z0, kPositionRange);
   if (lp.final_z_m < lp.turnaround_z_m) throw p.error("final_height_m", "must lie above the turnaround height");
   return lp;
 }
@@ -185,7 +193,7 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
     throw p.error("indentation_m", "give exactly one of indentation_m and trigger_force_N (where the approach turns)");
   }
   if (p.has("indentation_m")) {
-    q.turnaround_z_m = probe_top - p.number("indentation_m", Range::any());
+    q.turnaround_z_m = probe_top - p.number("indentation_m", kPositionRange);
     if (*q.turnaround_z_m > z0) throw p.error("indentation_m", "the turnaround lies above the start height");
   } else {
     q.trigger_force_N = p.number("trigger_force_N", Range::positive());
@@ -194,7 +202,7 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
   if (q.trigger_force_N) q.approach_limit_z_m = probe_top - p.number_or("approach_limit_m", 1e-5, Range::positive());
   q.dwell_s = p.number_or("dwell_s", 0.0, Range{0.0, 1e-6, false, false});
   const double turn = q.turnaround_z_m ? *q.turnaround_z_m : q.approach_limit_z_m;
-  q.final_z_m = p.number_or("final_height_m", z0, Range::any());
+  q.final_z_m = p.number_or("final_height_m", z0, kPositionRange);
   if (q.final_z_m < turn) throw p.error("final_height_m", "must lie above the turnaround height");
   q.step_m = p.number("step_m", Range{0.0, 1e-6, true, false});
   q.min_step_m = p.number_or("min_step_m", q.step_m / 16.0, Range::positive());
@@ -256,7 +264,7 @@ void read_tip_and_protocol(const JsonObject& root, afm::Scene& scene, const std:
   scene.tip_offset_x_m = p.number_or("offset_x_m", 0.0, Range{-1e-3, 1e-3, false, false});
   scene.tip_offset_y_m = p.number_or("offset_y_m", 0.0, Range{-1e-3, 1e-3, false, false});
   const double probe_top = probe.z() + R;
-  const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, Range::any());
+  const double z0 = probe_top + p.number_or("start_gap_m", 2e-9, kPositionRange);
   const std::string profile = p.string("profile", {"linear", "smooth_reversal", "quasi_static"});
   if (profile == "linear") {
     scene.protocol.emplace(z0, read_linear_profile(p, z0, probe_top));
@@ -343,11 +351,12 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
   }
   if (const auto s = root.optional_object("substrate")) {
     dem::SubstrateParams sub;
-    sub.z_m = s->number_or("z_m", 0.0, Range::any());
+    sub.z_m = s->number_or("z_m", 0.0, kPositionRange);
     if (const auto c = s->optional_object("contact")) sub.contact = read_contact(*c, true);
     if (hamaker && hamaker->has("substrate")) sub.hamaker = read_hamaker(*hamaker, "substrate");
     s->finish();
     scene.dem.substrate = sub;
+    check_above_substrate(scene.dem.positions_m, R, sub.z_m, aggregate, *s, scene.warnings);
   }
   if (const auto a = root.optional_object("air_drag")) {
     dem::AirDragParams air;
@@ -383,6 +392,7 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
     scene.dem.dt_s = time.number("dt_s", Range::positive());
   }
   scene.dem.skin_m = time.number_or("pair_skin_m", 0.0, Range::non_negative());
+  check_time_step_estimate(dem::estimate_time_step(scene.dem), scene.dem.particles.mass_kg(), root);
   const double dt = dem::time_step_of(scene.dem);
   if (!scene.quasi_static && time.has("steps") && time.has("duration_s")) {
     throw time.error("steps", "give either steps or duration_s, not both");
@@ -396,8 +406,9 @@ afm::Scene read_scene_json(const json& document, const std::string& path, const 
                                            : time.number("duration_s", Range::positive());
     const double steps = std::ceil(duration / dt);
     if (!(steps >= 0.0 && steps <= 1e15)) {
-      throw time.error("duration_s", "the run would need " + std::to_string(steps) + " steps of " + std::to_string(dt) +
-                                         " s; at most 1e15 are accepted");
+      throw time.error("duration_s", "the run would need " + (std::isfinite(steps) ? number_text(steps) : std::string("more than 1e308")) + " steps of " + number_text(dt) + " s" +
+                                         (scene.dem.dt_s > 0.0 ? std::string() : " (the automatic time step)") +
+                                         "; at most 1e15 are accepted");
     }
     scene.steps = static_cast<std::uint64_t>(steps);
   }
