@@ -27,6 +27,16 @@ sootfit_require(HDF5 libhdf5-dev COMPONENTS C)  # the C API only: no libhdf5_cpp
 sootfit_require(GTest libgtest-dev)
 sootfit_require(nlohmann_json nlohmann-json3-dev)
 sootfit_require(CLI11 libcli11-dev CONFIG)
+# libzip through pkg-config: Debian's libzip CMake package names tools that libzip-dev does not install.
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBZIP IMPORTED_TARGET libzip)
+endif()
+if(NOT LIBZIP_FOUND)
+  message(FATAL_ERROR
+    "sootfit needs libzip (JPK archives): install the Debian packages 'libzip-dev' and 'pkg-config' "
+    "(or run tools/setup.sh, which installs every dependency).")
+endif()
 
 # sqrt without errno handling: same results, fewer branches in the force loops.
 add_compile_options(-fno-math-errno)
@@ -48,7 +58,7 @@ add_library(sootfit_lib STATIC ${SOOTFIT_LIB_SOURCES})
 target_include_directories(sootfit_lib PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_compile_options(sootfit_lib PRIVATE ${SOOTFIT_WARNINGS})
 target_link_libraries(sootfit_lib PUBLIC
-  Eigen3::Eigen Ceres::ceres NLopt::nlopt HDF5::HDF5 nlohmann_json::nlohmann_json)
+  Eigen3::Eigen Ceres::ceres NLopt::nlopt HDF5::HDF5 nlohmann_json::nlohmann_json PkgConfig::LIBZIP)
 set_target_properties(sootfit_lib PROPERTIES OUTPUT_NAME sootfit)
 
 file(GLOB_RECURSE SOOTFIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)

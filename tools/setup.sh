@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libceres-dev libnlopt-cxx-dev libnlopt-dev
   libhdf5-dev libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
+  libzip-dev                            # JPK .jpk-force archives
   gnuplot-nox python3
   clang-14 libclang-rt-14-dev llvm-14   # tools/fuzz.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
 )

@@ -21,6 +21,7 @@ Command add_recover(CLI::App& app);
 Command add_aggregate(CLI::App& app);
 Command add_study(CLI::App& app);
 Command add_deposit(CLI::App& app);
+Command add_curves(CLI::App& app);
 
 // Set by SIGINT / SIGTERM; long runs poll it and stop with what they have.
 std::atomic<bool>& stop_requested();

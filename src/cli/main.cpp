@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<sootfit::cli::Command> commands = {sootfit::cli::add_simulate(app), sootfit::cli::add_fit(app),
                                                  sootfit::cli::add_study(app),
-                                                 sootfit::cli::add_synth(app), sootfit::cli::add_recover(app), sootfit::cli::add_aggregate(app), sootfit::cli::add_deposit(app)};
+                                                 sootfit::cli::add_synth(app), sootfit::cli::add_recover(app), sootfit::cli::add_aggregate(app), sootfit::cli::add_deposit(app),
+                                                 sootfit::cli::add_curves(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

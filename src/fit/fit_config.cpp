@@ -7,6 +7,7 @@
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
 
+#include "sootfit/io/instrument/instrument_curve.hpp"
 #include "sootfit/io/json_object.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
@@ -28,11 +29,34 @@ std::string resolve(const std::string& base_file, const std::string& relative) {
   return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();
 }
 
-CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
+// The keys of a curve that names an instrument file (README "Instrument files").
+void read_instrument_keys(const JsonObject& c, CurveSpec& s) {
+  s.instrument = true;
+  if (c.has("spring_constant_N_m")) s.spring_constant_N_m = c.number("spring_constant_N_m", Range::positive());
+  if (c.has("sensitivity_m_V")) s.sensitivity_m_V = c.number("sensitivity_m_V", Range::positive());
+  s.height_axis = c.string_or("height", "", {"", "piezo", "measured", "separation"});
+  s.subtract_baseline = c.boolean_or("baseline", false);
+  s.origin_at_contact = c.boolean_or("contact_point_origin", false);
+}
+
+// The curve indices a curve entry stands for: its curve_index, else every
+// curve of the file (a force map gives one measured curve per point).
+std::vector<std::size_t> instrument_curve_indices(const JsonObject& c, const CurveSpec& s) {
+  if (c.has("curve_index")) return {static_cast<std::size_t>(c.integer("curve_index", 0, 100000000))};
+  const std::size_t n = io::read_instrument_file(s.file, {s.spring_constant_N_m, s.sensitivity_m_V, "fit configuration"}).size();
+  std::vector<std::size_t> all(n);
+  for (std::size_t i = 0; i < n; ++i) all[i] = i;
+  return all;
+}
+
+// One curve entry: one CurveSpec, or one per curve of an instrument file.
+std::vector<CurveSpec> read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
   CurveSpec s;
   s.file = resolve(config.path, c.string("file"));
   std::error_code ec;
   if (!std::filesystem::is_regular_file(s.file, ec)) throw c.error("file", "no such curve file: " + s.file);
+  if (io::is_instrument_file(s.file)) read_instrument_keys(c, s);
+  const std::vector<std::size_t> indices = s.instrument ? instrument_curve_indices(c, s) : std::vector<std::size_t>{0};
   s.axis_column = c.string_or("axis_column", "");
   s.force_column = c.string_or("force_column", "");
   s.segment = c.string_or("segment", "");
@@ -43,20 +67,18 @@ CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t i
   if (s.axis == AxisMapping::Displacement && s.model_segment == ModelSegment::Whole) {
     throw c.error("model_segment", "on a displacement axis the model must be one sweep: \"approach\" or \"retract\"");
   }
+  std::optional<FitParameter> offset;
   if (s.axis == AxisMapping::Time) {
     s.time_scale = c.number_or("time_scale", 1.0, Range::positive());
   } else {
     s.offset_m = c.number_or("offset_m", 0.0, Range::any());
     if (const auto fit_offset = c.optional_object("fit_offset")) {
-      FitParameter p{"curves." + std::to_string(index) + ".offset_m", s.offset_m,
-                     fit_offset->number("lower_m", Range::any()), fit_offset->number("upper_m", Range::any()),
-                     Scale::Linear};
-      if (!(p.lower < p.initial && p.initial < p.upper)) {
+      offset = FitParameter{"", s.offset_m, fit_offset->number("lower_m", Range::any()),
+                            fit_offset->number("upper_m", Range::any()), Scale::Linear};
+      if (!(offset->lower < offset->initial && offset->initial < offset->upper)) {
         throw fit_offset->error("lower_m", "offset bounds must enclose offset_m strictly");
       }
       fit_offset->finish();
-      s.offset_parameter = static_cast<int>(params.size());
-      params.parameters.push_back(p);
     }
   }
   s.force_sign = c.number_or("force_sign", 1.0, Range{-1.0, 1.0});
@@ -71,7 +93,18 @@ CurveSpec read_curve(const JsonObject& c, const FitConfig& config, std::size_t i
     if (!s.scene_overrides.is_object()) throw c.error("scene_overrides", "expected an object of dotted.key: value");
   }
   c.finish();
-  return s;
+  std::vector<CurveSpec> specs;
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    specs.push_back(s);
+    specs.back().curve_index = indices[i];
+    if (offset) {  // each curve of a force map has its own offset
+      FitParameter p = *offset;
+      p.name = "curves." + std::to_string(index + i) + ".offset_m";
+      specs.back().offset_parameter = static_cast<int>(params.size());
+      params.parameters.push_back(p);
+    }
+  }
+  return specs;
 }
 
 FitParameter read_parameter(const JsonObject& params, const std::string& name, const json& scene,
@@ -239,7 +272,8 @@ FitConfig read_fit_config(const std::string& path) {
   if (!curves.is_array() || curves.empty()) throw root.error("curves", "expected a non-empty list of curve objects");
   for (std::size_t k = 0; k < curves.size(); ++k) {
     const JsonObject c(curves[k], source, "curves." + std::to_string(k));
-    config.curves.push_back(read_curve(c, config, k, config.parameters));
+    for (CurveSpec& spec : read_curve(c, config, config.curves.size(), config.parameters))
+      config.curves.push_back(std::move(spec));
   }
   if (config.parameters.size() == 0) throw root.error("parameters", "no parameter to fit");
 

@@ -5,6 +5,9 @@
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/features.hpp"
+#include "sootfit/core/number_text.hpp"
+#include "sootfit/io/instrument/instrument_curve.hpp"
+#include "sootfit/io/instrument/preprocess.hpp"
 #include "sootfit/io/measured_curve.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
@@ -80,11 +83,35 @@ std::vector<std::string> features_on(AxisMapping axis, const std::vector<std::st
   return out;
 }
 
+std::string calibration_text(const io::Calibration& c, const std::string& unit) {
+  return c.value ? number_text(*c.value, 10) + " " + unit + " (" + c.source + ")" : "none";
+}
+
+// An instrument file's curve as a measured curve; `calibration` says what was used.
+io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, std::string& calibration) {
+  io::CalibrationOverrides overrides{spec.spring_constant_N_m, spec.sensitivity_m_V, "fit configuration"};
+  const std::vector<io::InstrumentCurve> curves = io::read_instrument_file(spec.file, overrides);
+  if (spec.curve_index >= curves.size())
+    throw InputError(spec.file, "curve " + std::to_string(spec.curve_index),
+                     "the file has " + std::to_string(curves.size()) + " curves (curve_index counts from 0)");
+  const io::InstrumentCurve& curve = curves[spec.curve_index];
+  const io::MeasuredCurve m =
+      io::to_measured_curve(curve, {spec.height_axis, spec.subtract_baseline, spec.origin_at_contact});
+  calibration = "curve " + std::to_string(curve.index) + " (" + curve.format + "), axis " + m.axis_column +
+                ", spring constant " + calibration_text(curve.spring_constant_N_m, "N/m") + ", sensitivity " +
+                calibration_text(curve.sensitivity_m_V, "m/" + curve.signal_unit) +
+                (spec.subtract_baseline ? std::string(", baseline subtracted (") + io::kBaselineMethod + ")" : "") +
+                (spec.origin_at_contact ? std::string(", axis counted from the contact point (") + io::kContactMethod + ")" : "");
+  return m;
+}
+
 PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   io::CurveReadOptions options;
   options.axis_column = spec.axis_column;
   options.force_column = spec.force_column;
-  const io::MeasuredCurve m = io::read_measured_curve(spec.file, options);
+  std::string calibration;
+  const io::MeasuredCurve m =
+      spec.instrument ? read_instrument_curve(spec, calibration) : io::read_measured_curve(spec.file, options);
   const bool time_axis = m.axis == io::CurveAxis::Time;
   if (time_axis != (spec.axis == AxisMapping::Time)) {
     throw InputError(spec.file, "axis column '" + m.axis_column + "'",
@@ -111,6 +138,7 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   p.axis = seg->axis;
   for (double f : seg->force_N) p.force_N.push_back(spec.force_sign * f);
   p.sigma_estimated = !spec.noise_N.has_value();
+  p.calibration = calibration;
   p.sigma_N = spec.noise_N ? *spec.noise_N : estimate_noise(p.force_N);
   if (!(p.sigma_N > 0.0)) {
     throw InputError(spec.file, "", "the estimated noise level is zero (a noiseless curve?): give noise_N in the fit configuration");
@@ -215,6 +243,7 @@ CurveComparison ForwardModel::comparison(std::size_t k, const ModelCurve& model)
   for (std::size_t i = 0; i < c.axis.size(); ++i) out.residual.push_back((model.force_N[i] - c.force_N[i]) / c.sigma_N);
   out.sigma_N = c.sigma_N;
   out.sigma_estimated = c.sigma_estimated;
+  out.calibration = c.calibration;
   return out;
 }
 

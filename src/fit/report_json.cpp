@@ -75,6 +75,7 @@ json report_json(const FitResult& result) {
     curves.push_back({{"name", c.name},
                       {"sigma_N", number(c.sigma_N)},
                       {"sigma_estimated", c.sigma_estimated},
+                      {"calibration", c.calibration},
                       {"n_points", c.axis.size()}});
 
   return {{"parameters", std::move(parameters)}, {"statistics", std::move(statistics)},

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "sootfit/core/atomic_file.hpp"
+#include "sootfit/fit/quicklook_plot.hpp"
 #include "sootfit/fit/report.hpp"
 
 namespace sootfit::fit {
@@ -356,6 +357,47 @@ void write_convergence_plot(const std::string& png_path, const FitResult& result
      << "     '' using 1:3 with steps lw 2 lc rgb '#d62728' title 'best so far', \\\n"
      << "     '-' using 1:2 with points pt 6 ps 2 lw 2 lc rgb '#000000' title 'best'\n"
      << best_at << ' ' << data(best) << "\ne\n";
+  run_gnuplot(scratch, gp.str(), png_tmp, png_path);
+}
+
+void write_quicklook_plot(const std::string& png_path, const QuickLook& plot) {
+  static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"};
+  ScratchFolder scratch;
+  const std::string png_tmp = png_path + ".tmp";
+  std::ostringstream gp;
+  gp << preamble(png_tmp, 1000, 650) << "set title " << gp_string(plot.title) << " noenhanced\n"
+     << "set xlabel 'height ('.micro.'m)'\nset ylabel " << gp_string(plot.y_label) << " noenhanced\n"
+     << "set key outside right top noenhanced\n";
+  std::vector<std::string> series;
+  for (std::size_t s = 0; s < plot.segment_names.size(); ++s) {
+    std::string rows;
+    for (std::size_t i = 0; i < plot.y.size() && i < plot.height_m.size(); ++i)
+      if (plot.segment[i] == static_cast<int>(s)) rows += data(plot.height_m[i] * 1e6) + ' ' + data(plot.y[i] * plot.y_factor) + '\n';
+    if (rows.empty()) continue;
+    const std::string file = scratch.file("segment" + std::to_string(s) + ".dat");
+    write_text(file, rows);
+    series.push_back(gp_string(file) + " using 1:2 with points pt 7 ps 0.3 lc rgb '" + kColours[s % 5] +
+                     "' title " + gp_string(std::to_string(s) + " " + plot.segment_names[s]));
+  }
+  if (plot.baseline_offset && plot.baseline_slope) {
+    const auto at = [&](double h) { return data((*plot.baseline_offset + *plot.baseline_slope * h) * plot.y_factor); };
+    const std::string file = scratch.file("baseline.dat");
+    write_text(file, data(plot.baseline_from_m * 1e6) + ' ' + at(plot.baseline_from_m) + '\n' +
+                         data(plot.baseline_to_m * 1e6) + ' ' + at(plot.baseline_to_m) + '\n');
+    series.push_back(gp_string(file) + " using 1:2 with lines lw 3 lc rgb '#000000' title 'baseline (fitted range)'");
+  }
+  if (plot.contact) {
+    const std::string file = scratch.file("contact.dat");
+    write_text(file, data(plot.contact->first * 1e6) + ' ' + data(plot.contact->second * plot.y_factor) + '\n');
+    series.push_back(gp_string(file) + " using 1:2 with points pt 6 ps 3 lw 2 lc rgb '#000000' title 'contact point'");
+  }
+  if (series.empty()) {
+    gp << "set label 'no finite data points' at graph 0.5, graph 0.5 center\nplot [0:1][0:1] -1 notitle\n";
+  } else {
+    gp << "plot ";
+    for (std::size_t k = 0; k < series.size(); ++k) gp << (k ? ", \\\n     " : "") << series[k];
+    gp << "\n";
+  }
   run_gnuplot(scratch, gp.str(), png_tmp, png_path);
 }
 

@@ -15,6 +15,8 @@
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/core/resource_limits.hpp"
+#include "instrument/file_bytes.hpp"
+#include "sootfit/io/instrument/instrument_curve.hpp"
 #include "text.hpp"
 
 namespace sootfit::io {
@@ -395,6 +397,8 @@ std::vector<CurveSegment> split_at_turn(const std::vector<Row>& rows, bool split
 MeasuredCurve read_measured_curve(const std::string& path, const CurveReadOptions& options) {
   if (const auto problem = limits::text_file_problem(path, limits::kMeasuredCurveFile))
     throw InputError(path, "", *problem);
+  if (instrument::looks_binary(instrument::read_file_head(path)))  // never echo its bytes
+    throw InputError(path, "", "binary file; the formats read are " + instrument_formats());
   LineReader reader(path);
   const Table table = read_header(reader);
   Picks picks{};

@@ -30,6 +30,14 @@ struct CurveSpec {
   double force_sign = 1.0;        // multiplies the measured force (to make compression positive)
   std::optional<double> noise_N;  // nullopt: estimated from the curve
   nlohmann::json scene_overrides = nlohmann::json::object();  // dotted key -> value, for this curve
+  // An instrument file (io::is_instrument_file; README "Instrument files"):
+  // which curve of it, the calibration overrides, the axis and the preprocessing.
+  bool instrument = false;
+  std::size_t curve_index = 0;
+  std::optional<double> spring_constant_N_m, sensitivity_m_V;
+  std::string height_axis;        // "" (piezo, else measured), "piezo", "measured", "separation"
+  bool subtract_baseline = false;
+  bool origin_at_contact = false;
 };
 
 enum class ResidualKind { Pointwise, Features };

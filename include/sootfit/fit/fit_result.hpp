@@ -50,6 +50,7 @@ struct CurveComparison {
   std::vector<double> residual;  // (fitted - measured) / sigma
   double sigma_N = kUnknown;     // noise level used
   bool sigma_estimated = false;
+  std::string calibration;       // an instrument curve's calibration with provenance and preprocessing, else ""
 };
 
 // Features of a curve (feature residual): measured and fitted, with scales.

@@ -30,6 +30,7 @@ struct PreparedCurve {
   std::vector<double> force_N;   // measured force, compression positive
   double sigma_N;                // noise level used
   bool sigma_estimated;
+  std::string calibration;       // an instrument curve's calibration and preprocessing (report text)
   std::vector<std::string> residual_features;  // the listed features on this curve's axis (feature residual)
   std::map<std::string, double> features;      // their measured values
   std::map<std::string, double> feature_sigma;
