@@ -75,14 +75,19 @@ void calibrate(InstrumentCurve& curve, const CalibrationOverrides& overrides) {
 
 namespace sootfit::io {
 
-void require_force(const InstrumentCurve& curve) {
-  if (!curve.force_N.empty()) return;
+std::string missing_calibration(const InstrumentCurve& curve) {
+  if (!curve.force_N.empty()) return "";
   std::string missing;
   if (curve.deflection_m.empty() && !curve.sensitivity_m_V.value)
     missing = "no sensitivity (m/" + curve.signal_unit + ", to turn the deflection signal into metres)";
   if (!curve.spring_constant_N_m.value)
     missing += std::string(missing.empty() ? "no" : " and no") + " spring constant (N/m)";
-  if (missing.empty()) missing = "no force and no deflection signal";
+  return missing.empty() ? "no force and no deflection signal" : missing;
+}
+
+void require_force(const InstrumentCurve& curve) {
+  const std::string missing = missing_calibration(curve);
+  if (missing.empty()) return;
   throw InputError(curve.file, "curve " + std::to_string(curve.index),
                    "cannot give a force: the file has " + missing +
                        "; give sensitivity_m_V and spring_constant_N_m in the fit configuration's curve, or "

@@ -153,9 +153,11 @@ InstrumentCurve read_jpk_curve(const JpkCurveSource& source) {
   curve.file_deflection_m = deflection.take();
   curve.file_force_N = force.take();
   curve.time_s = time.take();
-  for (const char* key : {"force-scan-series.description.instrument", "force-scan-series.description.source-software",
-                          "force-scan-series.header.position.x", "force-scan-series.header.position.y"})
-    if (auto v = source.header.get(key)) curve.metadata.emplace_back(std::string(key).substr(19), *v);
+  for (const auto& [key, name] : {std::pair{"force-scan-series.description.instrument", "instrument"},
+                                  {"force-scan-series.description.source-software", "software_version"},
+                                  {"force-scan-series.header.position.x", "position_x_m"},
+                                  {"force-scan-series.header.position.y", "position_y_m"}})
+    if (auto v = source.header.get(key)) curve.metadata.emplace_back(name, *v);
   return curve;
 }
 

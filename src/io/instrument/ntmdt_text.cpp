@@ -51,7 +51,7 @@ std::vector<InstrumentCurve> read_ntmdt_text(const std::string& path, const std:
   InstrumentCurve curve;
   curve.file = path;
   curve.format = "NT-MDT Nova text export";
-  curve.signal_unit = "A";
+  curve.signal_unit = std::string(1, 'A');  // not = "A": a GCC 12 -Wrestrict false alarm
   const std::size_t a0 = padding(approach), r0 = padding(retract);
   for (std::size_t i = height.size(); i-- > a0;) {
     curve.height_measured_m.push_back(height[i]);

@@ -88,13 +88,7 @@ CurveAnalysis analyse_curve(const InstrumentCurve& curve) {
     a.problems.push_back("saturated deflection: the signal stays at its maximum for " + std::to_string(run) +
                          " consecutive points");
   if (curve.force_N.empty()) {
-    try {
-      require_force(curve);
-    } catch (const InputError& e) {
-      const std::string text = e.what();
-      const auto cut = text.find("the file has ");
-      a.problems.push_back("missing calibration: " + (cut == std::string::npos ? text : text.substr(cut + 13)));
-    }
+    a.problems.push_back("missing calibration: " + missing_calibration(curve));
     return a;
   }
   if (h.empty()) {

@@ -93,6 +93,10 @@ std::vector<InstrumentCurve> read_instrument_file(const std::string& path,
 // "JPK .jpk-force, ..." for messages: the formats the readers take.
 std::string instrument_formats();
 
+// What the curve lacks to give a force ("no sensitivity (m/V, ...) and no
+// spring constant (N/m)"); "" when it has a force column.
+std::string missing_calibration(const InstrumentCurve& curve);
+
 // Throws InputError naming the file, the curve and the missing calibration
 // (sensitivity, spring constant) unless the curve has a force column.
 void require_force(const InstrumentCurve& curve);
