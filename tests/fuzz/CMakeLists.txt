@@ -26,6 +26,8 @@ get_filename_component(SOOTFIT_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 
 set(SOOTFIT_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
                             -fno-omit-frame-pointer)
@@ -43,17 +45,20 @@ set(SOOTFIT_FUZZ_LIB_SOURCES
   src/dem/necks.cpp src/dem/bonded_contact_necks.cpp src/dem/connector_spring_necks.cpp
   src/afm/protocol.cpp src/afm/tip.cpp
   src/fit/features.cpp src/fit/fit_config.cpp)
+file(GLOB SOOTFIT_FUZZ_INSTRUMENT_SOURCES RELATIVE ${SOOTFIT_ROOT} CONFIGURE_DEPENDS ${SOOTFIT_ROOT}/src/io/instrument/*.cpp)
+list(APPEND SOOTFIT_FUZZ_LIB_SOURCES ${SOOTFIT_FUZZ_INSTRUMENT_SOURCES})
 list(TRANSFORM SOOTFIT_FUZZ_LIB_SOURCES PREPEND ${SOOTFIT_ROOT}/)
 
 add_library(sootfit_fuzz_lib STATIC ${SOOTFIT_FUZZ_LIB_SOURCES})
 target_include_directories(sootfit_fuzz_lib PUBLIC ${SOOTFIT_ROOT}/include)
 target_compile_options(sootfit_fuzz_lib PUBLIC ${SOOTFIT_FUZZ_SANITIZERS} PRIVATE -fsanitize=fuzzer-no-link)
-target_link_libraries(sootfit_fuzz_lib PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(sootfit_fuzz_lib PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::LIBZIP)
 # The heavy headers once, not in every file: a third off the build time.
 target_precompile_headers(sootfit_fuzz_lib PRIVATE <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>
                           <filesystem> <map> <sstream> <string> <vector>)
 
-foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config)
+foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config
+                fuzz_jpk_force fuzz_jpk_force_map fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop)
   add_executable(${harness} ${harness}.cpp)
   target_compile_definitions(${harness} PRIVATE SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
   target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)
@@ -70,6 +75,9 @@ if(SOOTFIT_FUZZ_READER_TESTS)
   add_executable(sootfit_reader_tests
     ${SOOTFIT_ROOT}/tests/io/test_aggregate_io.cpp ${SOOTFIT_ROOT}/tests/io/test_measured_curve.cpp
     ${SOOTFIT_ROOT}/tests/io/test_scene_reader.cpp ${SOOTFIT_ROOT}/tests/io/test_fuzz_regressions.cpp
+    ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_readers.cpp
+    ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_bad_input.cpp
+    ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_text_exports.cpp
     ${SOOTFIT_ROOT}/tests/support/scratch.cpp)
   target_compile_definitions(sootfit_reader_tests PRIVATE
     SOOTFIT_SHARED_DATA_DIR="${SOOTFIT_ROOT}/../shared/data" SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")

@@ -61,20 +61,18 @@ std::string ZipArchive::read(const std::string& member) const {
   zip_file_t* file = zip_fopen_index(archive_, static_cast<zip_uint64_t>(index), 0);
   if (file == nullptr)
     throw InputError(path_, member, std::string("cannot open the member: ") + zip_strerror(archive_));
-  std::string bytes(static_cast<std::size_t>(st.size), '\0');
-  zip_uint64_t got = 0;
-  while (got < st.size) {
-    const zip_int64_t n = zip_fread(file, bytes.data() + got, st.size - got);
-    if (n <= 0) break;
-    got += static_cast<zip_uint64_t>(n);
-  }
-  // Reading to the end checks the CRC; one more read must find the end.
-  char extra = 0;
-  const zip_int64_t tail = got == st.size ? zip_fread(file, &extra, 1) : -1;
+  // Read in chunks, not at the size the directory claims: a damaged directory may claim any size.
+  std::string bytes;
+  char chunk[65536];
+  zip_int64_t n = 0;
+  while (bytes.size() <= st.size && (n = zip_fread(file, chunk, sizeof chunk)) > 0) bytes.append(chunk, static_cast<std::size_t>(n));
+  // zip_fread checks the CRC at the end of the data: an error then is a damaged member.
   const std::string why = zip_file_strerror(file);
   zip_fclose(file);
-  if (got != st.size || tail != 0)
-    throw InputError(path_, member, "damaged member (truncated or corrupt archive): " + why);
+  if (n < 0 || bytes.size() != st.size)
+    throw InputError(path_, member, "damaged member (truncated or corrupt archive): " +
+                                        (n < 0 ? why : "it holds " + std::to_string(bytes.size()) + " bytes, the directory says " +
+                                                           std::to_string(st.size)));
   return bytes;
 }
 
