@@ -96,7 +96,8 @@ io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, std::string& cali
                      "the file has " + std::to_string(curves.size()) + " curves (curve_index counts from 0)");
   const io::InstrumentCurve& curve = curves[spec.curve_index];
   const io::MeasuredCurve m =
-      io::to_measured_curve(curve, {spec.height_axis, spec.subtract_baseline, spec.origin_at_contact});
+      io::to_measured_curve(curve, {spec.axis == AxisMapping::Time ? "time" : spec.height_axis, spec.subtract_baseline,
+                                    spec.origin_at_contact});
   calibration = "curve " + std::to_string(curve.index) + " (" + curve.format + "), axis " + m.axis_column +
                 ", spring constant " + calibration_text(curve.spring_constant_N_m, "N/m") + ", sensitivity " +
                 calibration_text(curve.sensitivity_m_V, "m/" + curve.signal_unit) +
