@@ -9,7 +9,7 @@
 #   HARNESS   fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config,
 #             and the instrument readers fuzz_jpk_force fuzz_jpk_force_map
 #             fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop
-#             (default: all ten, one after the other).
+#             fuzz_nanoscope_text (default: all eleven, one after the other).
 #
 # The corpus of each harness is kept in build-fuzz/corpus/<harness>/ (seeded
 # from tests/fuzz/corpus/<harness>/, and growing from one run to the next);
@@ -34,7 +34,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-180}
 shift || true
 all=(fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config
-     fuzz_jpk_force fuzz_jpk_force_map fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop)
+     fuzz_jpk_force fuzz_jpk_force_map fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop
+     fuzz_nanoscope_text)
 harnesses=("$@")
 [ ${#harnesses[@]} -gt 0 ] || harnesses=("${all[@]}")
 case $seconds in '' | *[!0-9]*) echo "fuzz: SECONDS must be a whole number, got '$seconds'" >&2; exit 2 ;; esac

@@ -58,7 +58,7 @@ target_precompile_headers(sootfit_fuzz_lib PRIVATE <nlohmann/json.hpp> <Eigen/Co
                           <filesystem> <map> <sstream> <string> <vector>)
 
 foreach(harness fuzz_measured_curve fuzz_aggregate fuzz_scene fuzz_fit_config
-                fuzz_jpk_force fuzz_jpk_force_map fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop)
+                fuzz_jpk_force fuzz_jpk_force_map fuzz_jpk_text fuzz_igor_ibw fuzz_ntmdt_text fuzz_afm_workshop fuzz_nanoscope_text)
   add_executable(${harness} ${harness}.cpp)
   target_compile_definitions(${harness} PRIVATE SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
   target_compile_options(${harness} PRIVATE -fsanitize=fuzzer)

@@ -68,4 +68,8 @@ inline void read_afm_workshop_input(const std::uint8_t* data, std::size_t size) 
   exercise_curves(sootfit::io::instrument::read_afm_workshop("fuzz_input.csv", text_of(data, size)));
 }
 
+inline void read_nanoscope_text_input(const std::uint8_t* data, std::size_t size) {
+  exercise_curves(sootfit::io::instrument::read_nanoscope_text("fuzz_input.txt", text_of(data, size)));
+}
+
 }  // namespace sootfit_fuzz

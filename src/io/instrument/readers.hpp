@@ -16,6 +16,8 @@ std::vector<InstrumentCurve> read_jpk_text(const std::string& path, const std::s
 std::vector<InstrumentCurve> read_igor_ibw(const std::string& path, const std::string& bytes);
 std::vector<InstrumentCurve> read_ntmdt_text(const std::string& path, const std::string& text);
 std::vector<InstrumentCurve> read_afm_workshop(const std::string& path, const std::string& text);
+std::vector<InstrumentCurve> read_nanoscope_text(const std::string& path, const std::string& text);
+bool looks_like_nanoscope(const std::string& text);  // a Defl_<unit>_Ex/_Rt column in a header row
 
 // Applies the overrides and computes deflection_m and force_N (calibration.cpp).
 void calibrate(InstrumentCurve& curve, const CalibrationOverrides& overrides);

@@ -1,7 +1,7 @@
 // Which reader takes a file: by extension where it names the format
 // (.jpk-force, .jpk-force-map, .ibw), else by content (a zip archive with
 // index/ is a force map, any other zip a force curve; an Igor wave's version
-// field; the first line of a text export).
+// field; the first line of a text export; Nanoscope's column names).
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -16,7 +16,7 @@ namespace {
 
 using namespace instrument;
 
-enum class Format { None, JpkForce, JpkForceMap, Igor, JpkText, NtmdtText, AfmWorkshop };
+enum class Format { None, JpkForce, JpkForceMap, Igor, JpkText, NtmdtText, AfmWorkshop, Nanoscope };
 
 bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
 
@@ -58,6 +58,7 @@ Format detect(const std::string& path, const std::string& head) {
   std::string l = line;
   if (!l.empty() && l.back() == '\r') l.pop_back();
   if (ntmdt_row(l)) return Format::NtmdtText;
+  if (looks_like_nanoscope(head)) return Format::Nanoscope;
   return Format::None;
 }
 
@@ -66,7 +67,8 @@ Format detect(const std::string& path, const std::string& head) {
 std::string instrument_formats() {
   return "JPK .jpk-force and .jpk-force-map archives and JPK text exports (# columns:), Asylum Research .ibw "
          "(Igor binary wave 5), NT-MDT Nova text exports (three tab-separated columns), AFM Workshop CSV "
-         "(Force-Distance Curve), and the project's CSV table (a header with units)";
+         "(Force-Distance Curve), Bruker Nanoscope text exports (Defl_V_Ex, Calc_Ramp_Ex_nm, ...), and the project's "
+         "CSV table (a header with units)";
 }
 
 bool is_instrument_file(const std::string& path) {
@@ -85,6 +87,7 @@ std::vector<InstrumentCurve> read_instrument_file(const std::string& path, const
     case Format::JpkText: curves = read_jpk_text(path, bytes); break;
     case Format::NtmdtText: curves = read_ntmdt_text(path, bytes); break;
     case Format::AfmWorkshop: curves = read_afm_workshop(path, bytes); break;
+    case Format::Nanoscope: curves = read_nanoscope_text(path, bytes); break;
     case Format::None:
       throw InputError(path, "", std::string(looks_binary(bytes) ? "binary file" : "not an instrument file") +
                                      "; the formats read are " + instrument_formats());

@@ -51,3 +51,26 @@ TEST(InstrumentTextExports, JpkTextExportInVolts) {
 }
 
 }  // namespace
+
+namespace {
+
+// A Nanoscope export (column names the CSV reader refused): Ex and Rt
+// columns, the shorter retract ending in empty cells, the deflection in volts.
+TEST(InstrumentTextExports, NanoscopeColumnNames) {
+  ASSERT_TRUE(sootfit::io::is_instrument_file(data("nanoscope_export.txt")));
+  sootfit::io::CalibrationOverrides o;
+  o.sensitivity_m_V = 5e-8;
+  o.spring_constant_N_m = 0.1;
+  const auto curves = read_instrument_file(data("nanoscope_export.txt"), o);
+  ASSERT_EQ(curves.size(), 1u);
+  const auto& c = curves[0];
+  EXPECT_EQ(c.format, "Bruker Nanoscope text export");
+  ASSERT_EQ(c.segments.size(), 2u);
+  EXPECT_EQ(c.segments[0].end, 8u);
+  EXPECT_EQ(c.segments[1].end - c.segments[1].begin, 6u);
+  EXPECT_DOUBLE_EQ(c.height_piezo_m[0], 100e-9);
+  EXPECT_DOUBLE_EQ(c.height_piezo_m[8], 30e-9);  // the retract's first row
+  EXPECT_DOUBLE_EQ(c.force_N[7], 1.0 * 5e-8 * 0.1);
+}
+
+}  // namespace
