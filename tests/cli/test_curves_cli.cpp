@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../io/instrument/instrument_files.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
 
@@ -17,9 +18,7 @@ using sootfit::test::run_sootfit;
 using sootfit::test::ScratchDir;
 using sootfit::test::slurp;
 
-std::string instrument(const std::string& name) {
-  return std::string(SOOTFIT_SHARED_DATA_DIR) + "/afm/instruments/" + name;
-}
+std::string instrument(const std::string& name) { return sootfit::test::instrument_file(name); }
 
 TEST(CurvesCli, WritesACsvAPlotAndTheJsonPerCurve) {
   const ScratchDir dir("curves_cli");

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../io/instrument/instrument_files.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
 #include "sootfit/core/errors.hpp"
@@ -26,9 +27,7 @@ namespace fs = std::filesystem;
 using sootfit::test::run_sootfit;
 using sootfit::test::slurp;
 
-std::string instrument(const std::string& name) {
-  return std::string(SOOTFIT_SHARED_DATA_DIR) + "/afm/instruments/" + name;
-}
+std::string instrument(const std::string& name) { return sootfit::test::instrument_file(name); }
 
 nlohmann::json offset_fit(const std::string& curve_file) {
   return {{"scene", std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/study_quasi_static/jump_to_contact.json"},

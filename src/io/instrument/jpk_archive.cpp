@@ -91,7 +91,8 @@ InstrumentCurve read_jpk_curve(const JpkCurveSource& source) {
   curve.file = source.archive.path();
   curve.format = source.format;
   curve.index = source.index;
-  SegmentedColumn piezo, measured, signal, deflection, force, time;
+  CurveColumns columns;
+  auto& [piezo, measured, signal, deflection, force, time] = columns;
   double t0 = 0.0;
   for (std::size_t n = 0;; ++n) {
     const std::string dir = source.prefix + "segments/" + std::to_string(n) + "/";
@@ -147,12 +148,7 @@ InstrumentCurve read_jpk_curve(const JpkCurveSource& source) {
   if (curve.segments.empty())
     throw InputError(curve.file, source.prefix + "segments/0/segment-header.properties",
                      "missing from the archive: a JPK force curve has at least one segment");
-  curve.height_piezo_m = piezo.take();
-  curve.height_measured_m = measured.take();
-  curve.signal = signal.take();
-  curve.file_deflection_m = deflection.take();
-  curve.file_force_N = force.take();
-  curve.time_s = time.take();
+  columns.store(curve);
   for (const auto& [key, name] : {std::pair{"force-scan-series.description.instrument", "instrument"},
                                   {"force-scan-series.description.source-software", "software_version"},
                                   {"force-scan-series.header.position.x", "position_x_m"},

@@ -86,7 +86,8 @@ std::vector<InstrumentCurve> read_jpk_text(const std::string& path, const std::s
     }
   }
   if (blocks.empty()) throw InputError(path, "", "no segment: a JPK text export has \"# segmentIndex:\" blocks");
-  SegmentedColumn piezo, measured, signal, deflection, force, time;
+  CurveColumns columns;
+  auto& [piezo, measured, signal, deflection, force, time] = columns;
   double t0 = 0.0;
   for (const Block& b : blocks) {
     const std::size_t points = b.values.empty() ? 0 : b.values.front().size();
@@ -114,12 +115,7 @@ std::vector<InstrumentCurve> read_jpk_text(const std::string& path, const std::s
                                                                            ", not extend, retract or pause (# segment:)");
     add_segment(curve, {name, 0, points, {}, {}});
   }
-  curve.height_piezo_m = piezo.take();
-  curve.height_measured_m = measured.take();
-  curve.signal = signal.take();
-  curve.file_deflection_m = deflection.take();
-  curve.file_force_N = force.take();
-  curve.time_s = time.take();
+  columns.store(curve);
   if (!curve.file_force_N.empty() && curve.spring_constant_N_m.value && curve.sensitivity_m_V.value) {
     curve.signal = curve.file_force_N;  // the signal behind the force, for an override
     for (double& v : curve.signal) v /= *curve.spring_constant_N_m.value * *curve.sensitivity_m_V.value;

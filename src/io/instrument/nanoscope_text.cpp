@@ -91,7 +91,8 @@ std::vector<InstrumentCurve> read_nanoscope_text(const std::string& path, const 
   InstrumentCurve curve;
   curve.file = path;
   curve.format = "Bruker Nanoscope text export";
-  SegmentedColumn piezo, measured, signal, deflection, force;
+  CurveColumns parts;
+  auto& [piezo, measured, signal, deflection, force, time] = parts;
   const std::string header_line = "line " + std::to_string(n + 1);
   for (const bool extend : {true, false}) {
     const auto d = find(Role::Deflection, extend);
@@ -126,11 +127,8 @@ std::vector<InstrumentCurve> read_nanoscope_text(const std::string& path, const 
     force.add(unit == "N" ? defl : std::nullopt);
     add_segment(curve, {extend ? "extend" : "retract", 0, points, {}, {}});
   }
-  curve.height_piezo_m = piezo.take();
-  curve.height_measured_m = measured.take();
-  curve.signal = signal.take();
-  curve.file_deflection_m = deflection.take();
-  curve.file_force_N = force.take();
+  time.add(std::nullopt);  // no time column
+  parts.store(curve);
   if (curve.height_piezo_m.empty() && curve.height_measured_m.empty())
     throw InputError(path, header_line, "no height column (Calc_Ramp_Ex_nm, ZSensor_Ex_nm, ...) for both segments");
   return {curve};

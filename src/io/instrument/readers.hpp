@@ -36,6 +36,19 @@ struct SegmentedColumn {
   std::vector<double> take() { return complete ? std::move(values) : std::vector<double>{}; }
 };
 
+// The columns of a curve gathered segment by segment, stored into it at the end.
+struct CurveColumns {
+  SegmentedColumn piezo, measured, signal, deflection, force, time;
+  void store(InstrumentCurve& curve) {
+    curve.height_piezo_m = piezo.take();
+    curve.height_measured_m = measured.take();
+    curve.signal = signal.take();
+    curve.file_deflection_m = deflection.take();
+    curve.file_force_N = force.take();
+    curve.time_s = time.take();
+  }
+};
+
 // "h:mm:ss AM/PM" as "hh:mm:ss" (24 hours); anything else unchanged.
 std::string time_24h(const std::string& text);
 

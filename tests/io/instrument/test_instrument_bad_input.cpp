@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "../../support/scratch.hpp"
+#include "instrument_files.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/io/instrument/instrument_curve.hpp"
 #include "sootfit/io/measured_curve.hpp"
@@ -24,11 +25,8 @@ using sootfit::test::ScratchDir;
 using sootfit::test::slurp;
 using sootfit::test::write_text;
 
-std::string instrument(const std::string& name) {
-  return std::string(SOOTFIT_SHARED_DATA_DIR) + "/afm/instruments/" + name;
-}
-const std::string kSpot3 = instrument("fmt-jpk-fd_spot3-0192.jpk-force");
-const std::string kIgor = instrument("fmt-igor-fd_U3_3_p10004.ibw");
+const std::string kSpot3Path = sootfit::test::instrument_file(sootfit::test::kSpot3);
+const std::string kIgorPath = sootfit::test::instrument_file(sootfit::test::kIgor);
 
 // The message of the InputError reading `path` throws ("" if none).
 std::string error_of(const std::string& path) {
@@ -58,7 +56,7 @@ void replace_member(const fs::path& archive, const std::string& member, const st
 
 TEST(InstrumentBadInput, TruncatedZip) {
   const ScratchDir dir("instrument_bad");
-  const std::string bytes = slurp(kSpot3);
+  const std::string bytes = slurp(kSpot3Path);
   const fs::path path = dir / "truncated.jpk-force";
   write_text(path, bytes.substr(0, bytes.size() / 2));
   const std::string error = error_of(path.string());
@@ -68,7 +66,7 @@ TEST(InstrumentBadInput, TruncatedZip) {
 
 TEST(InstrumentBadInput, CorruptZipMember) {
   const ScratchDir dir("instrument_bad");
-  std::string bytes = slurp(kSpot3);
+  std::string bytes = slurp(kSpot3Path);
   // Inside the first member's compressed data (its local header is 30 bytes + the name).
   for (std::size_t i = 60; i < 400; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
   const fs::path path = dir / "corrupt.jpk-force";
@@ -83,7 +81,7 @@ TEST(InstrumentBadInput, CorruptZipMember) {
 TEST(InstrumentBadInput, ChannelShorterThanItsHeaderSays) {
   const ScratchDir dir("instrument_bad");
   const fs::path path = dir / "short.jpk-force";
-  fs::copy_file(kSpot3, path);
+  fs::copy_file(kSpot3Path, path);
   replace_member(path, "segments/0/channels/height.dat", std::string(1000, '\0'));
   const std::string error = error_of(path.string());
   EXPECT_NE(error.find(path.string() + ": segments/0/channels/height.dat"), std::string::npos) << error;
@@ -94,7 +92,7 @@ TEST(InstrumentBadInput, ChannelShorterThanItsHeaderSays) {
 
 TEST(InstrumentBadInput, IgorWaveOfAnotherVersion) {
   const ScratchDir dir("instrument_bad");
-  std::string bytes = slurp(kIgor);
+  std::string bytes = slurp(kIgorPath);
   bytes[0] = 3;  // version 3, little-endian
   const fs::path path = dir / "v3.ibw";
   write_text(path, bytes);
@@ -105,7 +103,7 @@ TEST(InstrumentBadInput, IgorWaveOfAnotherVersion) {
 
 TEST(InstrumentBadInput, IgorWaveInTheWrongByteOrder) {
   const ScratchDir dir("instrument_bad");
-  std::string bytes = slurp(kIgor);
+  std::string bytes = slurp(kIgorPath);
   std::swap(bytes[0], bytes[1]);  // the version now reads 5 big-endian; the rest is little-endian
   const fs::path path = dir / "swapped.ibw";
   write_text(path, bytes);
@@ -117,7 +115,7 @@ TEST(InstrumentBadInput, IgorWaveInTheWrongByteOrder) {
 TEST(InstrumentBadInput, IgorWaveCutShort) {
   const ScratchDir dir("instrument_bad");
   const fs::path path = dir / "cut.ibw";
-  write_text(path, slurp(kIgor).substr(0, 5000));
+  write_text(path, slurp(kIgorPath).substr(0, 5000));
   const std::string error = error_of(path.string());
   EXPECT_NE(error.find("the file ends inside the data (it is 5000 bytes long)"), std::string::npos) << error;
 }
@@ -146,7 +144,7 @@ TEST(InstrumentBadInput, BinaryFileWhereATextTableIsExpected) {
 // A text export with a cell that is not a number: the line and the column, quoted safely.
 TEST(InstrumentBadInput, JpkTextExportWithABadCell) {
   const ScratchDir dir("instrument_bad");
-  std::string text = slurp(std::string(SOOTFIT_SOURCE_DIR) + "/tests/io/instrument/data/jpk_text_export_force.txt");
+  std::string text = slurp(sootfit::test::instrument_test_file("jpk_text_export_force.txt"));
   text.replace(text.find("4.800000E-06"), 12, "4.8\x01\x02\x03xyz");
   const fs::path path = dir / "bad.txt";
   write_text(path, text);

@@ -9,6 +9,7 @@
 #include "sootfit/core/errors.hpp"
 #include "sootfit/io/instrument/instrument_curve.hpp"
 #include "sootfit/io/instrument/preprocess.hpp"
+#include "instrument_files.hpp"
 
 namespace {
 
@@ -16,18 +17,11 @@ using sootfit::InputError;
 using sootfit::io::CalibrationOverrides;
 using sootfit::io::InstrumentCurve;
 using sootfit::io::read_instrument_file;
+using namespace sootfit::test;
 
-std::string instrument(const std::string& name) {
-  return std::string(SOOTFIT_SHARED_DATA_DIR) + "/afm/instruments/" + name;
-}
-
-const std::string kSpot3 = "fmt-jpk-fd_spot3-0192.jpk-force";
-const std::string kCalibration = "fmt-jpk-cl_calibration_force-save-2015.02.04-11.25.21.294.jpk-force";
-const std::string kMap = "fmt-jpk-fd_map0d_extracted.jpk-force-map";
-const std::string kIgor = "fmt-igor-fd_U3_3_p10004.ibw";
-const std::string kNtmdt = "fmt-ntmdt-txt-fd_2015_01_17_gel4-0,1_mQ_adh_6B_Curve_DFL_Height_51.txt";
-const std::string kWorkshopForce = "fmt-afm-workshop-fd_single_2020-02-14_13.41.25.csv";
-const std::string kWorkshopVolts = "fmt-afm-workshop-fd_single_2018-08-01_13.06.09.csv";
+std::string instrument(const std::string& name) { return instrument_file(name); }
+const std::string& kCalibration = kJpkCalibration;
+const std::string& kMap = kJpkMap;
 
 std::string metadata(const InstrumentCurve& c, const std::string& key) {
   for (const auto& [k, v] : c.metadata)

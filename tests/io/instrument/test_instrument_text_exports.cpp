@@ -5,14 +5,13 @@
 
 #include "sootfit/io/instrument/instrument_curve.hpp"
 #include "sootfit/io/instrument/preprocess.hpp"
+#include "instrument_files.hpp"
 
 namespace {
 
 using sootfit::io::read_instrument_file;
 
-std::string data(const std::string& name) {
-  return std::string(SOOTFIT_SOURCE_DIR) + "/tests/io/instrument/data/" + name;
-}
+std::string data(const std::string& name) { return sootfit::test::instrument_test_file(name); }
 
 TEST(InstrumentTextExports, JpkTextExportWithForce) {
   ASSERT_TRUE(sootfit::io::is_instrument_file(data("jpk_text_export_force.txt")));
