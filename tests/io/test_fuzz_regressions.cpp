@@ -32,6 +32,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../fuzz/fuzz_instrument.hpp"
 #include "../fuzz/fuzz_support.hpp"
 #include "sootfit/core/errors.hpp"
 #include "sootfit/io/scene_reader.hpp"
@@ -50,6 +51,13 @@ Reader reader_for(const std::string& harness) {
   if (harness == "fuzz_aggregate") return sootfit_fuzz::read_aggregate_input;
   if (harness == "fuzz_scene") return sootfit_fuzz::read_scene_input;
   if (harness == "fuzz_fit_config") return sootfit_fuzz::read_fit_config_input;
+  if (harness == "fuzz_jpk_force") return sootfit_fuzz::read_jpk_force_input;
+  if (harness == "fuzz_jpk_force_map") return sootfit_fuzz::read_jpk_force_map_input;
+  if (harness == "fuzz_jpk_text") return sootfit_fuzz::read_jpk_text_input;
+  if (harness == "fuzz_igor_ibw") return sootfit_fuzz::read_igor_ibw_input;
+  if (harness == "fuzz_ntmdt_text") return sootfit_fuzz::read_ntmdt_text_input;
+  if (harness == "fuzz_afm_workshop") return sootfit_fuzz::read_afm_workshop_input;
+  if (harness == "fuzz_nanoscope_text") return sootfit_fuzz::read_nanoscope_text_input;
   return nullptr;
 }
 

@@ -34,7 +34,7 @@ std::string iso_date(const std::string& text) {
   for (const auto& w : words) {
     if (kMonths.count(w)) month = kMonths.at(w);
     else if (const auto n = number_cell(w); n && *n >= 1 && *n <= 31 && day == 0) day = static_cast<int>(*n);
-    else if (n && *n > 31) year = static_cast<int>(*n);
+    else if (n && *n > 31 && *n <= 9999) year = static_cast<int>(*n);
   }
   if (!day || !month || !year) return text;
   char out[16];

@@ -31,7 +31,9 @@ void add_segment(InstrumentCurve& curve, InstrumentSegment segment) {
 std::string time_24h(const std::string& text) {
   int h = 0, m = 0, s = 0;
   char half[3] = {};
-  if (std::sscanf(text.c_str(), "%d:%d:%d %2s", &h, &m, &s, half) != 4 || h < 1 || h > 12) return text;
+  // At most "hh:mm:ss AM": no number sscanf could overflow.
+  if (text.size() > 11 || std::sscanf(text.c_str(), "%2d:%2d:%2d %2s", &h, &m, &s, half) != 4 || h < 1 || h > 12)
+    return text;
   const std::string ampm(half);
   if (ampm != "AM" && ampm != "PM") return text;
   h = h % 12 + (ampm == "PM" ? 12 : 0);
