@@ -60,6 +60,7 @@ std::vector<CurveSpec> read_curve(const JsonObject& c, const FitConfig& config, 
   s.axis_column = c.string_or("axis_column", "");
   s.force_column = c.string_or("force_column", "");
   s.segment = c.string_or("segment", "");
+  if (s.instrument && s.segment == "extend") s.segment = "approach";  // the instrument's name for it
   const std::string model = c.string_or("model_segment", "retract", {"approach", "retract", "whole"});
   s.model_segment = model == "approach" ? ModelSegment::Approach
                     : model == "retract" ? ModelSegment::Retract : ModelSegment::Whole;

@@ -78,6 +78,7 @@ if(SOOTFIT_FUZZ_READER_TESTS)
     ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_readers.cpp
     ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_bad_input.cpp
     ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_text_exports.cpp
+    ${SOOTFIT_ROOT}/tests/io/instrument/test_instrument_preprocess.cpp
     ${SOOTFIT_ROOT}/tests/support/scratch.cpp)
   target_compile_definitions(sootfit_reader_tests PRIVATE
     SOOTFIT_SHARED_DATA_DIR="${SOOTFIT_ROOT}/../shared/data" SOOTFIT_SOURCE_DIR="${SOOTFIT_ROOT}")
