@@ -2,6 +2,7 @@
 // and one PNG per curve and curves.json; bad input exits 2 and writes nothing.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -62,6 +63,20 @@ TEST(CurvesCli, OverridesOnTheCommandLineAreReportedAsSuch) {
   EXPECT_EQ(j.at("curves").at(0).at("sensitivity_m_V").at("source"), "command line");
   const std::string csv = slurp(out / "fmt-jpk-cl_calibration_force-save-2015.02.04-11.25.21.294_0.csv");
   EXPECT_NE(csv.substr(0, csv.find('\n')).find("deflection_m,force_N"), std::string::npos);
+}
+
+// Every file of ../shared/data/afm/instruments/ reads (README there).
+TEST(CurvesCli, ReadsEveryInstrumentFile) {
+  const ScratchDir dir("curves_cli_all");
+  std::vector<std::string> args = {"curves"};
+  for (const std::string* name : {&sootfit::test::kSpot3, &sootfit::test::kJpkCalibration, &sootfit::test::kJpkMap,
+                                  &sootfit::test::kIgor, &sootfit::test::kNtmdt, &sootfit::test::kWorkshopForce,
+                                  &sootfit::test::kWorkshopVolts})
+    args.push_back(instrument(*name));
+  for (const char* a : {"-o", "out", "--no-plots"}) args.push_back(a);
+  const RunResult r = run_sootfit(args, dir.path(), {.working_dir = dir.path()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "out/curves.json")).at("curves").size(), 7u);
 }
 
 // One bad file among good ones: exit 2 naming it, and nothing written (not even the folder).
