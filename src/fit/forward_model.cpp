@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <optional>
+#include <tuple>
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/fit/features.hpp"
@@ -87,10 +90,16 @@ std::string calibration_text(const io::Calibration& c, const std::string& unit) 
   return c.value ? number_text(*c.value, 10) + " " + unit + " (" + c.source + ")" : "none";
 }
 
+// The instrument files read so far, by file and overrides: a force map's curves are read once.
+using InstrumentFiles =
+    std::map<std::tuple<std::string, std::optional<double>, std::optional<double>>, std::vector<io::InstrumentCurve>>;
+
 // An instrument file's curve as a measured curve; `calibration` says what was used.
-io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, std::string& calibration) {
-  io::CalibrationOverrides overrides{spec.spring_constant_N_m, spec.sensitivity_m_V, "fit configuration"};
-  const std::vector<io::InstrumentCurve> curves = io::read_instrument_file(spec.file, overrides);
+io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, InstrumentFiles& files, std::string& calibration) {
+  const auto key = std::tuple{spec.file, spec.spring_constant_N_m, spec.sensitivity_m_V};
+  if (!files.count(key))
+    files[key] = io::read_instrument_file(spec.file, {spec.spring_constant_N_m, spec.sensitivity_m_V, "fit configuration"});
+  const std::vector<io::InstrumentCurve>& curves = files[key];
   if (spec.curve_index >= curves.size())
     throw InputError(spec.file, "curve " + std::to_string(spec.curve_index),
                      "the file has " + std::to_string(curves.size()) + " curves (curve_index counts from 0)");
@@ -106,13 +115,13 @@ io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, std::string& cali
   return m;
 }
 
-PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
+PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual, InstrumentFiles& files) {
   io::CurveReadOptions options;
   options.axis_column = spec.axis_column;
   options.force_column = spec.force_column;
   std::string calibration;
   const io::MeasuredCurve m =
-      spec.instrument ? read_instrument_curve(spec, calibration) : io::read_measured_curve(spec.file, options);
+      spec.instrument ? read_instrument_curve(spec, files, calibration) : io::read_measured_curve(spec.file, options);
   const bool time_axis = m.axis == io::CurveAxis::Time;
   if (time_axis != (spec.axis == AxisMapping::Time)) {
     throw InputError(spec.file, "axis column '" + m.axis_column + "'",
@@ -161,7 +170,8 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
 }  // namespace
 
 ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
-  for (const CurveSpec& spec : config.curves) curves_.push_back(prepare(spec, config.residual));
+  InstrumentFiles files;
+  for (const CurveSpec& spec : config.curves) curves_.push_back(prepare(spec, config.residual, files));
 }
 
 std::size_t ForwardModel::residual_count(std::size_t k) const {

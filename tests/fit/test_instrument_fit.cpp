@@ -82,6 +82,18 @@ TEST(InstrumentFit, TheCalibrationCurveNeedsASensitivity) {
       << model.curve(0).calibration;
 }
 
+// A force map gives one measured curve per point, each with its own fitted offset.
+TEST(InstrumentFit, AForceMapGivesOneCurvePerPoint) {
+  const sootfit::test::ScratchDir dir("instrument_fit_map");
+  sootfit::test::write_text(dir / "fit.json", offset_fit(instrument(sootfit::test::kJpkMap)).dump(2));
+  const sootfit::fit::FitConfig fit = sootfit::fit::read_fit_config((dir / "fit.json").string());
+  ASSERT_EQ(fit.curves.size(), 1u);  // the test map holds one point
+  EXPECT_EQ(fit.curves[0].curve_index, 0u);
+  EXPECT_EQ(fit.parameters.parameters.at(0).name, "curves.0.offset_m");
+  const sootfit::fit::ForwardModel model(fit);
+  EXPECT_EQ(model.curve(0).axis.size(), 12030u);  // the approach
+}
+
 // A key of an instrument file on a CSV curve is an unknown key.
 TEST(InstrumentFit, InstrumentKeysAreRefusedOnTheProjectsCsv) {
   const sootfit::test::ScratchDir dir("instrument_fit_csv");
