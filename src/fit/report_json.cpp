@@ -71,12 +71,13 @@ json report_json(const FitResult& result) {
                         {"sigma", number(f.sigma)}});
 
   json curves = json::array();
-  for (const CurveComparison& c : result.curves)
+  for (const CurveComparison& c : result.curves) {
     curves.push_back({{"name", c.name},
                       {"sigma_N", number(c.sigma_N)},
                       {"sigma_estimated", c.sigma_estimated},
-                      {"calibration", c.calibration},
                       {"n_points", c.axis.size()}});
+    if (!c.calibration.empty()) curves.back()["calibration"] = c.calibration;  // instrument files only
+  }
 
   return {{"parameters", std::move(parameters)}, {"statistics", std::move(statistics)},
           {"warnings", result.warnings},         {"correlations", std::move(correlations)},
