@@ -84,4 +84,8 @@ void check_distinct_files(const std::vector<NamedFile>& files) {
   }
 }
 
+void check_calibration_option(const std::string& option, const std::optional<double>& value) {
+  if (value && !(*value > 0 && std::isfinite(*value))) throw InputError(kCommandLine, option, "expected a positive number");
+}
+
 }  // namespace sootfit::cli

@@ -1,6 +1,7 @@
 #pragma once
 // Checks of command-line values shared by the subcommands: each failure is an
 // InputError that names the option and says what is expected (exit code 2).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,10 @@ dem::GeneratedAggregate generate_or_explain(const dem::AggregateTarget& target);
 // made by the writer), so that a long run does not end in an unwritable
 // path. Creates nothing. Throws InputError naming the option and the path.
 void check_output_file(const std::string& option, const std::string& path);
+
+// A calibration given on the command line (--spring-constant, --sensitivity):
+// absent, or positive and finite; else an InputError naming the option.
+void check_calibration_option(const std::string& option, const std::optional<double>& value);
 
 // A file a command reads or writes, named by the option that gave it.
 struct NamedFile {

@@ -172,9 +172,8 @@ int run_curves(const CurvesOptions& o) {
   overrides.spring_constant_N_m = o.spring_constant_N_m;
   overrides.sensitivity_m_V = o.sensitivity_m_V;
   overrides.source = "command line";
-  for (const auto& [option, value] : {std::pair{"--spring-constant", o.spring_constant_N_m}, {"--sensitivity", o.sensitivity_m_V}})
-    if (value && !(*value > 0 && std::isfinite(*value)))
-      throw InputError(kCommandLine, option, "expected a positive number");
+  check_calibration_option("--spring-constant", o.spring_constant_N_m);
+  check_calibration_option("--sensitivity", o.sensitivity_m_V);
   std::vector<Entry> entries;
   for (const std::string& file : o.files)
     for (io::InstrumentCurve& c : io::read_instrument_file(file, overrides)) {

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/report.hpp"
@@ -16,10 +17,24 @@ struct FitCommandOptions {
   std::string out_dir;
   int threads = 0;
   bool quiet = false;
+  std::optional<double> spring_constant_N_m, sensitivity_m_V;  // for every instrument curve
 };
 
+// --spring-constant / --sensitivity: replace the file's (and the configuration's) value on every instrument curve.
+void apply_calibration_options(const FitCommandOptions& o, fit::FitConfig& config) {
+  check_calibration_option("--spring-constant", o.spring_constant_N_m);
+  check_calibration_option("--sensitivity", o.sensitivity_m_V);
+  for (fit::CurveSpec& c : config.curves) {
+    if (!c.instrument || (!o.spring_constant_N_m && !o.sensitivity_m_V)) continue;
+    if (o.spring_constant_N_m) c.spring_constant_N_m = o.spring_constant_N_m;
+    if (o.sensitivity_m_V) c.sensitivity_m_V = o.sensitivity_m_V;
+    c.calibration_source = "command line";
+  }
+}
+
 int run_fit_command(const FitCommandOptions& o) {
-  const fit::FitConfig config = fit::read_fit_config(o.config);
+  fit::FitConfig config = fit::read_fit_config(o.config);
+  apply_calibration_options(o, config);
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
   create_output_folder(dir);
   install_stop_handlers();
@@ -56,6 +71,8 @@ Command add_fit(CLI::App& app) {
   sub->add_option("-o,--out", o->out_dir, "Report folder (default: the configuration's folder)");
   sub->add_option("-j,--threads", o->threads, "Parallel forward runs (default: the configuration's, else all cores)");
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
+  sub->add_option("--spring-constant", o->spring_constant_N_m, "Spring constant of every instrument curve, N/m (instead of the file's)");
+  sub->add_option("--sensitivity", o->sensitivity_m_V, "Sensitivity of every instrument curve, m/V (instead of the file's)");
   sub->footer(
       "Writes report.md, report.json, report.h5, fit.png and convergence.png. Exit codes: 0 converged,\n"
       "2 bad input, 3 unstable simulation, 4 budget ran out before converging, 130 interrupted\n"

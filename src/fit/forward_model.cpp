@@ -98,7 +98,7 @@ using InstrumentFiles =
 io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, InstrumentFiles& files, std::string& calibration) {
   const auto key = std::tuple{spec.file, spec.spring_constant_N_m, spec.sensitivity_m_V};
   if (!files.count(key))
-    files[key] = io::read_instrument_file(spec.file, {spec.spring_constant_N_m, spec.sensitivity_m_V, "fit configuration"});
+    files[key] = io::read_instrument_file(spec.file, {spec.spring_constant_N_m, spec.sensitivity_m_V, spec.calibration_source});
   const std::vector<io::InstrumentCurve>& curves = files[key];
   if (spec.curve_index >= curves.size())
     throw InputError(spec.file, "curve " + std::to_string(spec.curve_index),

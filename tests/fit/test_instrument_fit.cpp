@@ -72,6 +72,13 @@ TEST(InstrumentFit, TheCalibrationCurveNeedsASensitivity) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no sensitivity"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "report.json"));
+  // Given on the command line, for every instrument curve of the configuration.
+  const auto given = run_sootfit({"fit", (dir / "fit.json").string(), "-q", "--sensitivity", "5e-8", "--spring-constant", "0.05"},
+                                 dir.path());
+  ASSERT_TRUE(given.exit_code == 0 || given.exit_code == 4) << given.err;
+  const std::string calibration = nlohmann::json::parse(slurp(dir / "report.json")).at("curves").at(0).at("calibration");
+  EXPECT_NE(calibration.find("sensitivity 5e-08 m/V (command line)"), std::string::npos) << calibration;
+  // Or in the configuration's curve.
   config["curves"][0]["sensitivity_m_V"] = 5e-8;
   config["curves"][0]["spring_constant_N_m"] = 0.05;
   sootfit::test::write_text(dir / "fit.json", config.dump(2));

@@ -35,6 +35,7 @@ struct CurveSpec {
   bool instrument = false;
   std::size_t curve_index = 0;
   std::optional<double> spring_constant_N_m, sensitivity_m_V;
+  std::string calibration_source = "fit configuration";  // what the report says set them
   std::string height_axis;        // "" (piezo, else measured), "piezo", "measured", "separation"
   bool subtract_baseline = false;
   bool origin_at_contact = false;
