@@ -21,6 +21,7 @@ struct FitCommandOptions {
   int threads = 0;
   bool quiet = false;
   bool check = false;
+  std::optional<double> spring_constant_N_m, sensitivity_m_V;  // for every instrument curve
 };
 
 std::string seconds_text(double s) {
@@ -49,8 +50,22 @@ int run_fit_check(const fit::FitConfig& config, const FitCommandOptions& o) {
   return 0;
 }
 
+
+// --spring-constant / --sensitivity: replace the file's (and the configuration's) value on every instrument curve.
+void apply_calibration_options(const FitCommandOptions& o, fit::FitConfig& config) {
+  check_calibration_option("--spring-constant", o.spring_constant_N_m);
+  check_calibration_option("--sensitivity", o.sensitivity_m_V);
+  for (fit::CurveSpec& c : config.curves) {
+    if (!c.instrument || (!o.spring_constant_N_m && !o.sensitivity_m_V)) continue;
+    if (o.spring_constant_N_m) c.spring_constant_N_m = o.spring_constant_N_m;
+    if (o.sensitivity_m_V) c.sensitivity_m_V = o.sensitivity_m_V;
+    c.calibration_source = "command line";
+  }
+}
+
 int run_fit_command(const FitCommandOptions& o) {
-  const fit::FitConfig config = fit::read_fit_config(o.config);
+  fit::FitConfig config = fit::read_fit_config(o.config);
+  apply_calibration_options(o, config);
   if (o.check) return run_fit_check(config, o);
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
   const FolderLock lock = lock_output_folder(dir);
@@ -99,6 +114,8 @@ Command add_fit(CLI::App& app) {
   sub->add_flag("--check", o->check,
                 "Read everything, run one forward run per curve, print the cost, the projected time of the whole fit "
                 "and warnings (axis range, necks breaking before the tip arrives, E_crit bounds); no report");
+  sub->add_option("--spring-constant", o->spring_constant_N_m, "Spring constant of every instrument curve, N/m (instead of the file's)");
+  sub->add_option("--sensitivity", o->sensitivity_m_V, "Sensitivity of every instrument curve, m/V (instead of the file's)");
   sub->footer(
       "Writes report.md, report.json, report.h5, fit.png and convergence.png. Exit codes: 0 converged,\n"
       "2 bad input, 3 unstable simulation, 4 budget ran out before converging, 130 interrupted\n"

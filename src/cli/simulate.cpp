@@ -1,10 +1,12 @@
 // sootfit simulate SCENE [-o DIR]: runs one scene and writes its outputs.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "sootfit/afm/experiment.hpp"
 #include "sootfit/core/atomic_file.hpp"
+#include "sootfit/core/errors.hpp"
 #include "sootfit/io/run_output.hpp"
 #include "sootfit/io/scene_reader.hpp"
 #include "sootfit/io/trajectory.hpp"
@@ -20,6 +22,12 @@ struct SimulateOptions {
   bool quiet = false;
 };
 
+// An unstable run still says what happened: summary.json with the message.
+void write_unstable_summary(const std::filesystem::path& dir, const std::string& scene, const std::string& message) {
+  const nlohmann::json summary = {{"scene", scene}, {"complete", false}, {"unstable", true}, {"error", message}};
+  write_file_atomic((dir / "summary.json").string(), summary.dump(2) + "\n");
+}
+
 int run_simulate(const SimulateOptions& o) {
   std::vector<io::SceneOverride> overrides;
   for (const std::string& s : o.sets) overrides.push_back(io::SceneOverride::parse(s));
@@ -30,7 +38,15 @@ int run_simulate(const SimulateOptions& o) {
       o.out_dir.empty() ? (std::filesystem::path("out") / std::filesystem::path(o.scene).stem()).string() : o.out_dir;
   const FolderLock lock = lock_output_folder(dir);
 
-  afm::Experiment experiment(scene);
+  const std::filesystem::path d(dir);
+  std::optional<afm::Experiment> made;
+  try {
+    made.emplace(scene);
+  } catch (const InstabilityError& e) {
+    write_unstable_summary(d, o.scene, e.what());
+    throw;
+  }
+  afm::Experiment& experiment = *made;
   afm::RunOptions run;
   if (!o.quiet) {
     run.progress = [](std::uint64_t step, std::uint64_t total, double t, double wall) {
@@ -39,7 +55,6 @@ int run_simulate(const SimulateOptions& o) {
     run.quasi_static_progress = [](const afm::QuasiStaticProgress& p) { print_quasi_static_progress("simulate", p); };
   }
   run.stop = &stop_requested();
-  const std::filesystem::path d(dir);
   std::optional<io::TrajectoryWriter> trajectory;
   if (scene.output.trajectory_every_steps > 0) {
     const dem::NeckModel* necks = experiment.simulation().necks();
@@ -50,7 +65,13 @@ int run_simulate(const SimulateOptions& o) {
       trajectory->append(step, sim.time_s(), sim.state().x, tip);
     };
   }
-  const afm::ExperimentResult result = experiment.run(run);
+  afm::ExperimentResult result;
+  try {
+    result = experiment.run(run);
+  } catch (const InstabilityError& e) {
+    write_unstable_summary(d, o.scene, e.what());
+    throw;
+  }
   if (trajectory) trajectory->close();
 
   if (result.quasi_static) {

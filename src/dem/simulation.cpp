@@ -220,14 +220,16 @@ void Simulation::check_stability(double max_speed2, double max_spin2) const {
 std::string Simulation::step_advice() const {
   const std::string limit = " (stability limit about " + seconds(estimate_.dt_stability_limit_s) + ", set by the " +
                             estimate_.limit_source + ")";
-  // At the recommended step already: a smaller one would not help, the start is to blame.
+  // At the recommended step already: a smaller one is unlikely to help, the start is to blame.
   if (dt_s_ <= estimate_.dt_recommended_s * (1.0 + 1e-9)) {
     return "The time step dt = " + seconds(dt_s_) + " is already at most the recommended one" + limit +
            ", so a smaller step is unlikely to help: check the starting positions (a particle inside the substrate, "
-           "the tip or another particle) and the stiffness and damping values.";
+           "the tip or another particle) and the stiffness and damping values; to rule the step out, try dt <= " +
+           seconds(0.5 * dt_s_) + ".";
   }
+  // Always a step below the one that failed.
   return "The time step dt = " + seconds(dt_s_) + " is likely too large" + limit + "; try dt <= " +
-         seconds(estimate_.dt_recommended_s) + ".";
+         seconds(std::min(estimate_.dt_recommended_s, 0.5 * dt_s_)) + ".";
 }
 
 double Simulation::kinetic_energy_J() const {

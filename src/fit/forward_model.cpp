@@ -3,10 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <map>
+#include <optional>
+#include <tuple>
 
 #include "sootfit/core/errors.hpp"
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/features.hpp"
+#include "sootfit/core/number_text.hpp"
+#include "sootfit/io/instrument/instrument_curve.hpp"
+#include "sootfit/io/instrument/preprocess.hpp"
 #include "sootfit/io/measured_curve.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
@@ -82,11 +88,42 @@ std::vector<std::string> features_on(AxisMapping axis, const std::vector<std::st
   return out;
 }
 
-PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
+std::string calibration_text(const io::Calibration& c, const std::string& unit) {
+  return c.value ? number_text(*c.value, 10) + " " + unit + " (" + c.source + ")" : "none";
+}
+
+// The instrument files read so far, by file and overrides: a force map's curves are read once.
+using InstrumentFiles =
+    std::map<std::tuple<std::string, std::optional<double>, std::optional<double>>, std::vector<io::InstrumentCurve>>;
+
+// An instrument file's curve as a measured curve; `calibration` says what was used.
+io::MeasuredCurve read_instrument_curve(const CurveSpec& spec, InstrumentFiles& files, std::string& calibration) {
+  const auto key = std::tuple{spec.file, spec.spring_constant_N_m, spec.sensitivity_m_V};
+  if (!files.count(key))
+    files[key] = io::read_instrument_file(spec.file, {spec.spring_constant_N_m, spec.sensitivity_m_V, spec.calibration_source});
+  const std::vector<io::InstrumentCurve>& curves = files[key];
+  if (spec.curve_index >= curves.size())
+    throw InputError(spec.file, "curve " + std::to_string(spec.curve_index),
+                     "the file has " + std::to_string(curves.size()) + " curves (curve_index counts from 0)");
+  const io::InstrumentCurve& curve = curves[spec.curve_index];
+  const io::MeasuredCurve m =
+      io::to_measured_curve(curve, {spec.axis == AxisMapping::Time ? "time" : spec.height_axis, spec.subtract_baseline,
+                                    spec.origin_at_contact});
+  calibration = "curve " + std::to_string(curve.index) + " (" + curve.format + "), axis " + m.axis_column +
+                ", spring constant " + calibration_text(curve.spring_constant_N_m, "N/m") + ", sensitivity " +
+                calibration_text(curve.sensitivity_m_V, "m/" + curve.signal_unit) +
+                (spec.subtract_baseline ? std::string(", baseline subtracted (") + io::kBaselineMethod + ")" : "") +
+                (spec.origin_at_contact ? std::string(", axis counted from the contact point (") + io::kContactMethod + ")" : "");
+  return m;
+}
+
+PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual, InstrumentFiles& files) {
   io::CurveReadOptions options;
   options.axis_column = spec.axis_column;
   options.force_column = spec.force_column;
-  const io::MeasuredCurve m = io::read_measured_curve(spec.file, options);
+  std::string calibration;
+  const io::MeasuredCurve m =
+      spec.instrument ? read_instrument_curve(spec, files, calibration) : io::read_measured_curve(spec.file, options);
   const bool time_axis = m.axis == io::CurveAxis::Time;
   if (time_axis != (spec.axis == AxisMapping::Time)) {
     throw InputError(spec.file, "axis column '" + m.axis_column + "'",
@@ -113,6 +150,7 @@ PreparedCurve prepare(const CurveSpec& spec, const ResidualSpec& residual) {
   p.axis = seg->axis;
   for (double f : seg->force_N) p.force_N.push_back(spec.force_sign * f);
   p.sigma_estimated = !spec.noise_N.has_value();
+  p.calibration = calibration;
   p.sigma_N = spec.noise_N ? *spec.noise_N : estimate_noise(p.force_N);
   if (!(p.sigma_N > 0.0)) {
     throw InputError(spec.file, "", "the estimated noise level is zero (a noiseless curve?): give noise_N in the fit configuration");
@@ -153,8 +191,9 @@ void check_prepared(const PreparedCurve& c, const FitConfig& config, std::size_t
 }  // namespace
 
 ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
+  InstrumentFiles files;
   for (const CurveSpec& spec : config.curves) {
-    curves_.push_back(prepare(spec, config.residual));
+    curves_.push_back(prepare(spec, config.residual, files));
     check_prepared(curves_.back(), config, curves_.size() - 1);
   }
   std::size_t residuals = 0;
@@ -277,6 +316,7 @@ CurveComparison ForwardModel::comparison(std::size_t k, const ModelCurve& model)
     out.measured_marks = feature_marks(c.force_N, c.rupture_threshold_N);
     out.fitted_marks = feature_marks(model.force_N, c.rupture_threshold_N);
   }
+  out.calibration = c.calibration;
   return out;
 }
 

@@ -60,6 +60,11 @@ std::string value_cell(const ParameterResult& p) {
   return text;
 }
 
+bool any_error(const FitResult& result) {
+  return std::any_of(result.parameters.begin(), result.parameters.end(),
+                     [](const ParameterResult& p) { return std::isfinite(p.stderr_); });
+}
+
 std::string interval_cell(double lower, double upper) {
   if (std::isnan(lower) && std::isnan(upper)) return "n/a";
   std::string out(1, '[');
@@ -137,7 +142,8 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
       {"standard errors", s.covariance_scaled ? "scaled by sqrt(reduced chi-square) = " +
                                                     format(std::sqrt(s.covariance_scale), std::chars_format::general, 4) +
                                                     " (scale_covariance, as lmfit's scale_covar)"
-                                              : "not scaled: from the stated noise levels alone"},
+                                              : any_error(result) ? "not scaled: from the stated noise levels alone"
+                                                                  : "none (no covariance: switched off, or the fit was interrupted)"},
       {"Akaike info crit", format(s.aic)},
       {"Bayesian info crit", format(s.bic)},
       {"wall time", format(s.wall_seconds) + " s"},
@@ -214,6 +220,9 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
       md += "| " + code(c.name) + " | " + code(c.axis_label) + " | " +
             std::to_string(c.axis.size()) + " | " + format(c.sigma_N) + " | " +
             (c.sigma_estimated ? "estimated from the data" : "given") + " |\n";
+    md += "\n";
+    for (const CurveComparison& c : result.curves)
+      if (!c.calibration.empty()) md += "- " + code(c.name) + ": " + c.calibration + "\n";
     md += "\n";
   }
 

@@ -136,6 +136,21 @@ TEST_F(SimulateCli, SameSceneTwiceGivesTheSameCurve) {
   EXPECT_TRUE(slurp(dir_ / "a" / "events.csv") == slurp(dir_ / "b" / "events.csv"));
 }
 
+// A given dt of 1e-9 s, far above the stability limit (about 1e-13 s here):
+// exit 3, and summary.json says what happened, with the message; the
+// message suggests a step below the one that failed.
+TEST_F(SimulateCli, AnUnstableRunWritesASummarySayingSo) {
+  const RunResult r = simulate("unstable", {"--set", "time.dt_s=1e-9"});
+  ASSERT_EQ(r.exit_code, 3) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir_ / "unstable" / "summary.json"));
+  EXPECT_EQ(summary["unstable"], true);
+  EXPECT_EQ(summary["complete"], false);
+  EXPECT_TRUE(contains(summary["error"].get<std::string>(), "stability limit")) << summary.dump();
+  const std::size_t at = r.err.find("dt <= ");
+  ASSERT_NE(at, std::string::npos) << r.err;
+  EXPECT_LT(std::stod(r.err.substr(at + 6)), 1e-9) << r.err;
+}
+
 TEST_F(SimulateCli, CoupledModeAddsTheBaseColumn) {
   const RunResult r = simulate("coupled", {"--set", "cantilever.mode=coupled", "--set", "cantilever.k_c_N_m=0.005"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

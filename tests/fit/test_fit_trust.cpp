@@ -228,7 +228,7 @@ TEST_F(FitTrust, CheckExplainsTheCostAndWarnsBeforeTheFitRuns) {
   const test::RunResult r = test::run_sootfit({"fit", "--check", (folder / "fit.json").string()}, folder);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("budget: at most 54 forward runs"), std::string::npos) << r.out;  // 1 + 50 + 2*1 + 1
-  EXPECT_NE(r.err.find("beyond the model's time_s range"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("outside the simulated run (time_s"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("lower bound of necks.e_crit.value_J (1e-21 J) lies below the largest initial neck energy (2e-20 J)"),
             std::string::npos)
       << r.err;

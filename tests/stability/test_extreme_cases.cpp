@@ -711,7 +711,8 @@ TEST_F(Extreme, InstabilityMessageNamesWhatSetsTheLimit) {
 // A particle started deep inside the substrate (allowed here by
 // aggregate.max_overlap_fraction = 1) is thrown off at the automatic step.
 // The message must not advise "try dt <= X" with X the step already in use:
-// it says that a smaller step is unlikely to help, and points at the start.
+// it says that a smaller step is unlikely to help, points at the start, and
+// the step it names to rule the step out is half the one that failed.
 TEST_F(Extreme, InstabilityAtTheRecommendedStepBlamesTheStartNotTheStep) {
   const afm::Scene scene =
       load("single_particle_pull.json", {"aggregate.max_overlap_fraction=1", set("substrate.z_m", 1.5 * kR)});
@@ -721,7 +722,10 @@ TEST_F(Extreme, InstabilityAtTheRecommendedStepBlamesTheStartNotTheStep) {
     FAIL() << "expected InstabilityError";
   } catch (const InstabilityError& e) {
     const std::string message = e.what();
-    EXPECT_EQ(message.find("try dt <="), std::string::npos) << message;
+    const double dt = dem::estimate_time_step(scene.dem).dt_recommended_s;
+    const std::size_t at = message.find("try dt <= ");
+    ASSERT_NE(at, std::string::npos) << message;
+    EXPECT_NEAR(std::stod(message.substr(at + 10)), 0.5 * dt, 5e-3 * dt) << message;  // printed to 3 digits
     EXPECT_NE(message.find("already at most the recommended one"), std::string::npos) << message;
     EXPECT_NE(message.find("starting positions"), std::string::npos) << message;
   }

@@ -89,6 +89,7 @@ struct CurveComparison {
   // A features fit: where the features lie on the measured and fitted curves.
   bool features = false;
   FeatureMarks measured_marks, fitted_marks;
+  std::string calibration;       // an instrument curve's calibration with provenance and preprocessing, else ""
 };
 
 // Features of a curve (feature residual): measured and fitted, with scales.
