@@ -221,9 +221,13 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
             std::to_string(c.axis.size()) + " | " + format(c.sigma_N) + " | " +
             (c.sigma_estimated ? "estimated from the data" : "given") + " |\n";
     md += "\n";
-    for (const CurveComparison& c : result.curves)
-      if (!c.calibration.empty()) md += "- " + code(c.name) + ": " + c.calibration + "\n";
-    md += "\n";
+    bool calibrated = false;
+    for (const CurveComparison& c : result.curves) {
+      if (c.calibration.empty()) continue;
+      md += "- " + code(c.name) + ": " + c.calibration + "\n";
+      calibrated = true;
+    }
+    if (calibrated) md += "\n";
   }
 
   if (!result.features.empty()) {
