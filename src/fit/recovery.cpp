@@ -231,8 +231,13 @@ std::string recovery_markdown(const RecoveryResult& r) {
 }
 
 void write_recovery_report(const std::string& dir, const RecoveryResult& r) {
-  write_file_atomic((std::filesystem::path(dir) / "recovery.json").string(), recovery_json(r).dump(2) + "\n");
-  write_file_atomic((std::filesystem::path(dir) / "recovery.md").string(), recovery_markdown(r));
+  // One set: both files under temporary names first, then renamed (the Markdown last).
+  const std::string json_path = (std::filesystem::path(dir) / "recovery.json").string();
+  const std::string md_path = (std::filesystem::path(dir) / "recovery.md").string();
+  PendingFiles set;
+  set.add(write_temporary(json_path, [&](std::ostream& out) { out << recovery_json(r).dump(2) << "\n"; }), json_path);
+  set.add(write_temporary(md_path, [&](std::ostream& out) { out << recovery_markdown(r); }), md_path);
+  set.commit();
 }
 
 }  // namespace sootfit::fit

@@ -55,7 +55,8 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
 
 nlohmann::json recovery_json(const RecoveryResult& result);
 std::string recovery_markdown(const RecoveryResult& result);
-// Writes recovery.json and recovery.md into dir (atomically).
+// Writes recovery.json and recovery.md into dir as one set: both under
+// temporary names first, then renamed, recovery.md last.
 void write_recovery_report(const std::string& dir, const RecoveryResult& result);
 
 }  // namespace sootfit::fit
