@@ -42,8 +42,8 @@ struct AggregateGeometry {
   // xyz files only, when their header has the columns (SI, whatever the
   // length unit of the positions): each particle's initial velocity
   // `vx_m_s,vy_m_s,vz_m_s` and spin `wx_rad_s,wy_rad_s,wz_rad_s`. Empty otherwise.
-  std::vector<Eigen::Vector3d> velocities_m_s;
-  std::vector<Eigen::Vector3d> angular_velocities_rad_s;
+  std::vector<Eigen::Vector3d> velocities_m_s = {};
+  std::vector<Eigen::Vector3d> angular_velocities_rad_s = {};
 };
 
 // length_unit_m: how many metres one file unit is (R in metres for Mackowski
