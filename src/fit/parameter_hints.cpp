@@ -58,7 +58,12 @@ std::string mode_hint(const json& scene, const std::string& name) {
   for (const ModeKey& m : mode_keys()) {
     if (m.key != name) continue;
     const json* mode = io::find_dotted(scene, m.mode_key);
-    const std::string current = mode && mode->is_string() ? "\"" + mode->get<std::string>() + "\"" : "not set";
+    std::string current = "not set";
+    if (mode && mode->is_string()) {
+      current = '"';  // built in steps: gcc 12 warns (-Wrestrict, falsely) on "\"" + string
+      current += mode->get<std::string>();
+      current += '"';
+    }
     return name + " is read only with " + m.mode_key + " \"" + m.mode_value + "\" (this scene's is " + current +
            "); set both with the top-level scene_overrides";
   }
