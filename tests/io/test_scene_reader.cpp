@@ -12,8 +12,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-
-#include "sootfit/afm/experiment.hpp"
 #include <nlohmann/json.hpp>
 
 #include "../support/scratch.hpp"
@@ -300,12 +298,8 @@ TEST_F(SceneReader, NeckListAndConnectorSprings) {
 }
 
 // Per-particle initial conditions from the xyz columns vx_m_s..wz_rad_s
-// (SI, independent of the positions' length unit). A lone particle with no
-// forces (no contact, substrate or tip) then moves at its velocity: after
-// 1000 steps of dt its centre is x0 + v 1000 dt (velocity Verlet is exact
-// without forces, so to rounding), and its spin of 1e9 rad/s about z stays
-// (no torque acts; the orientation itself is integrated only in scenes whose
-// forces depend on it).
+// (SI, independent of the positions' length unit); the motion they give is
+// tested in tests/afm/test_initial_conditions.cpp.
 TEST_F(SceneReader, XyzColumnsGiveEachParticleItsVelocityAndSpin) {
   write_file("moving.xyz", "x,y,z,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s\n0,0,1,2.5,0,-1,0,0,1e9\n");
   json s = {{"particles", {{"radius_m", kR}, {"density_kg_m3", 1700.0}}},
@@ -317,13 +311,6 @@ TEST_F(SceneReader, XyzColumnsGiveEachParticleItsVelocityAndSpin) {
   ASSERT_EQ(scene.dem.angular_velocities_rad_s.size(), 1u);
   EXPECT_EQ(scene.dem.angular_velocities_rad_s[0], Eigen::Vector3d(0.0, 0.0, 1e9));
 
-  sootfit::afm::Experiment experiment(scene);
-  experiment.run();
-  const auto& state = experiment.simulation().state();
-  const double t = 1000 * 1e-13;
-  EXPECT_NEAR(state.x[0].x(), 2.5 * t, 1e-12 * 2.5 * t);
-  EXPECT_NEAR(state.x[0].z(), kR - 1.0 * t, 1e-12 * kR);
-  EXPECT_EQ(state.w[0], Eigen::Vector3d(0.0, 0.0, 1e9));
 
   // Both the file's velocities and initial_velocity_m_s: one or the other.
   s["initial_velocity_m_s"] = {0.0, 0.0, 1.0};
