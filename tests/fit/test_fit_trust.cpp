@@ -195,6 +195,22 @@ TEST_F(FitTrust, BestSceneReproducesTheFittedCurve) {
   }
 }
 
+// A model run shorter than the measured curve (final height 38 nm instead of
+// the curve's 43 nm): the report's curve knows the covered part of the
+// measured axis (fit.png shades the rest), and the report warns.
+TEST_F(FitTrust, TheUncoveredMeasuredRangeIsKnownAndWarned) {
+  json config = single_config({{"covariance", false}});
+  config["scene_overrides"]["protocol.final_height_m"] = 3.8e-8;
+  config["optimizer"]["pipeline"] = json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 2}}});
+  const fit::FitResult r = fit("uncovered", config);
+  ASSERT_EQ(r.curves.size(), 1u);
+  const fit::CurveComparison& c = r.curves[0];
+  EXPECT_EQ(c.covered_from, 0.0);
+  EXPECT_LT(c.covered_to, c.axis.back());
+  EXPECT_GT(c.covered_to, 0.5 * c.axis.back());
+  EXPECT_TRUE(has_warning(r, "outside the simulated run"));
+}
+
 // Curves with different scenes get one file each, numbered by curve.
 TEST_F(FitTrust, CurvesWithDifferentScenesGetOneBestSceneEach) {
   fit::FitResult r;
