@@ -67,6 +67,7 @@ FitCheck check_fit(const FitConfig& config, int threads) {
     const ModelCurve m = model.model_curve(k, theta, run);
     check.outside_fraction = m.outside_fraction;
     if (const std::string w = axis_range_warning(c, m); !w.empty()) out.warnings.push_back(w);
+    if (const std::string w = unrelaxed_warning(c, m); !w.empty()) out.warnings.push_back(w);
     if (check.breaks_before_tip > 0) {
       out.warnings.push_back(c.spec.file + ": " + std::to_string(check.breaks_before_tip) +
                              " necks break before the tip arrives (before the tip force reaches " +

@@ -329,6 +329,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
       const ModelCurve m = model.simulate(k, theta);
       out.curves.push_back(model.comparison(k, m));
       if (const std::string w = axis_range_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
+      if (const std::string w = unrelaxed_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
       if (config.residual.kind == ResidualKind::Features) {
         for (const FeatureComparison& f : model.feature_comparison(k, m)) out.features.push_back(f);
       }

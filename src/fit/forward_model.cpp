@@ -255,6 +255,7 @@ ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta
   const double offset = c.spec.offset_parameter >= 0 ? theta[c.spec.offset_parameter] : c.spec.offset_m;
   ModelCurve model;
   model.offset_m = c.spec.axis == AxisMapping::Time ? 0.0 : offset;
+  model.unrelaxed_rows = run.unrelaxed_steps;
   model.axis_min = sim.axis.front();
   model.axis_max = sim.axis.back();
   std::size_t outside = 0;
@@ -268,6 +269,14 @@ ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta
     model.features = curve_features(c.axis, model.force_N, c.rupture_threshold_N, c.spec.axis);
   }
   return model;
+}
+
+std::string unrelaxed_warning(const PreparedCurve& curve, const ModelCurve& model) {
+  if (model.unrelaxed_rows == 0) return "";
+  return curve.spec.file + ": " + std::to_string(model.unrelaxed_rows) +
+         " rows of the quasi-static model run are not equilibria (their relaxation ran out of "
+         "protocol.max_relax_steps): the model curve there is not the quasi-static one; raise max_relax_steps or "
+         "loosen force_tolerance_N";
 }
 
 std::string axis_range_warning(const PreparedCurve& curve, const ModelCurve& model, double tolerated) {

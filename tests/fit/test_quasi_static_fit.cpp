@@ -51,6 +51,29 @@ TEST(QuasiStaticFit, RecoversTheTipHamakerConstantOnTheDisplacementAxis) {
   EXPECT_NEAR(fitted, 1e-19, 1e-21) << report.at("parameters").dump();
 }
 
+// A model run whose relaxations run out of max_relax_steps (20 steps here,
+// where an equilibrium takes hundreds) has rows that are not equilibria: the
+// fit's report says so, naming the curve and the key.
+TEST(QuasiStaticFit, UnrelaxedModelRowsAreWarned) {
+  const sootfit::test::ScratchDir dir("quasi_static_fit_unrelaxed");
+  RunResult r = run_sootfit({"synth", kScene, "--noise", "1e-13", "-o", (dir / "curve.csv").string()}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  write_fit(dir.path(), "displacement");
+  nlohmann::json config = nlohmann::json::parse(slurp(dir / "fit.json"));
+  config["scene_overrides"] = {{"protocol.max_relax_steps", 20}};
+  config["optimizer"]["pipeline"] = {{{"method", "LN_BOBYQA"}, {"max_evaluations", 1}}};
+  sootfit::test::write_text(dir / "fit.json", config.dump(2));
+  r = run_sootfit({"fit", (dir / "fit.json").string(), "-q"}, dir.path());
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4) << r.err;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "report.json"));
+  bool warned = false;
+  for (const auto& w : report.at("warnings")) {
+    warned = warned || w.get<std::string>().find("are not equilibria (their relaxation ran out of protocol.max_relax_steps)") !=
+                           std::string::npos;
+  }
+  EXPECT_TRUE(warned) << report.at("warnings").dump();
+}
+
 TEST(QuasiStaticFit, ATimeAxisIsRefused) {
   const sootfit::test::ScratchDir dir("quasi_static_fit_time");
   sootfit::test::write_text(dir / "curve.csv", "time_s,force_N,segment\n0,0,retract\n1e-9,1e-12,retract\n2e-9,0,retract\n");

@@ -46,7 +46,12 @@ struct ModelCurve {
   double axis_min = 0.0, axis_max = 0.0;
   double offset_m = 0.0;  // measured displacement + offset = simulated (0 on a time axis)
   double outside_fraction = 0.0;
+  std::size_t unrelaxed_rows = 0;  // quasi-static rows that are not equilibria (out of max_relax_steps)
 };
+
+// The warning for a quasi-static model run with rows that are not equilibria
+// (empty when every row relaxed).
+std::string unrelaxed_warning(const PreparedCurve& curve, const ModelCurve& model);
 
 // The warning for a model curve whose axis does not cover the measured one
 // (empty when at most `tolerated` of the points lie beyond it).
