@@ -2,10 +2,10 @@
 // writes the report into the fit's folder.
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 #include "checks.hpp"
 #include "commands.hpp"
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/fit/fit_check.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/goodness_of_fit.hpp"
@@ -24,27 +24,18 @@ struct FitCommandOptions {
   std::optional<double> spring_constant_N_m, sensitivity_m_V;  // for every instrument curve
 };
 
-std::string seconds_text(double s) {
-  std::ostringstream o;
-  o.precision(3);
-  if (s < 120.0) o << s << " s";
-  else if (s < 7200.0) o << s / 60.0 << " min";
-  else o << s / 3600.0 << " h";
-  return o.str();
-}
-
 // --check: one forward run per curve, the projected cost and the warnings; no report.
 int run_fit_check(const fit::FitConfig& config, const FitCommandOptions& o) {
   const fit::FitCheck check = fit::check_fit(config, o.threads);
   std::cout << "fit --check " << config.path << ": " << config.curves.size() << " curves, "
             << config.parameters.size() << " parameters\n";
   for (const fit::CurveCheck& c : check.curves) {
-    std::cout << "  " << c.file << ": one forward run " << seconds_text(c.wall_seconds) << " (" << c.steps
+    std::cout << "  " << c.file << ": one forward run " << limits::describe_seconds(c.wall_seconds) << " (" << c.steps
               << " steps), " << 100.0 * c.outside_fraction << " % of the measured points beyond the model's axis, "
               << c.breaks_before_tip << " necks broken before the tip arrives\n";
   }
   std::cout << "  budget: at most " << check.budget_runs << " forward runs (every stage's and the covariance's) on "
-            << check.threads << " threads: at most about " << seconds_text(check.projected_seconds) << "\n";
+            << check.threads << " threads: at most about " << limits::describe_seconds(check.projected_seconds) << "\n";
   for (const std::string& w : check.warnings) std::cerr << "warning: " << w << "\n";
   std::cout << (check.warnings.empty() ? "  no warnings\n" : "  " + std::to_string(check.warnings.size()) + " warnings (stderr)\n");
   return 0;

@@ -3,21 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <sstream>
 #include <thread>
 
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/forward_model.hpp"
 
 namespace sootfit::fit {
 
 namespace {
-
-std::string text(double v) {
-  std::ostringstream o;
-  o.precision(3);
-  o << v;
-  return o.str();
-}
 
 // Necks broken before the tip force first exceeds kTipArrivalFraction of its peak.
 int breaks_before_tip(const afm::ExperimentResult& run) {
@@ -71,32 +64,29 @@ FitCheck check_fit(const FitConfig& config, int threads) {
     if (check.breaks_before_tip > 0) {
       out.warnings.push_back(c.spec.file + ": " + std::to_string(check.breaks_before_tip) +
                              " necks break before the tip arrives (before the tip force reaches " +
-                             text(100.0 * kTipArrivalFraction) + " % of its peak): they break under their own "
+                             number_text(100.0 * kTipArrivalFraction, 3) + " % of its peak): they break under their own "
                              "stored energy or the aggregate's motion, not the tip's pull");
     }
     for (const FitParameter& p : config.parameters.parameters) {
       const bool e_crit = p.name == "necks.e_crit.value_J" || p.name == "necks.e_crit.mean_J";
       if (e_crit && p.lower < scene.neck_summary.max_initial_energy_J) {
-        out.warnings.push_back(c.spec.file + ": the lower bound of " + p.name + " (" + text(p.lower) +
+        out.warnings.push_back(c.spec.file + ": the lower bound of " + p.name + " (" + number_text(p.lower, 3) +
                                " J) lies below the largest initial neck energy (" +
-                               text(scene.neck_summary.max_initial_energy_J) +
+                               number_text(scene.neck_summary.max_initial_energy_J, 3) +
                                " J): there, necks break with no load at all");
       }
     }
     run_seconds += check.wall_seconds;
     out.curves.push_back(check);
   }
-  out.budget_runs = 1;
+  out.budget_runs = evaluation_budget(config);
   double seconds = run_seconds;  // the start point
   for (const StageSpec& stage : config.pipeline) {
-    const long runs = stage.method == "multistart" ? stage.starts * stage.max_evaluations : stage.max_evaluations;
     const long width = std::min<long>(t, stage_width(stage, config.parameters.size(), model.curves()));
-    out.budget_runs += runs;
-    seconds += static_cast<double>(runs) * run_seconds / static_cast<double>(std::max(1L, width));
+    seconds += static_cast<double>(stage_budget(stage)) * run_seconds / static_cast<double>(std::max(1L, width));
   }
   if (config.covariance) {
     const long runs = 2 * static_cast<long>(config.parameters.size()) + 1;
-    out.budget_runs += runs;
     seconds += static_cast<double>(runs) * run_seconds / static_cast<double>(std::min<long>(t, runs - 1));
   }
   out.projected_seconds = seconds;

@@ -256,6 +256,17 @@ StageSpec read_stage(const JsonObject& s) {
 
 }  // namespace
 
+long stage_budget(const StageSpec& stage) {
+  return stage.method == "multistart" ? stage.starts * stage.max_evaluations : stage.max_evaluations;
+}
+
+long evaluation_budget(const FitConfig& config) {
+  long budget = 1;
+  for (const StageSpec& stage : config.pipeline) budget += stage_budget(stage);
+  if (config.covariance) budget += 2 * static_cast<long>(config.parameters.size()) + 1;
+  return budget;
+}
+
 FitConfig read_fit_config(const std::string& path) {
   std::shared_ptr<io::JsonSource> source;
   const json document = io::parse_json_file(path, source);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "sootfit/core/resource_limits.hpp"
 #include "sootfit/fit/forward_model.hpp"
 #include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/optimizers.hpp"
@@ -31,23 +32,6 @@ std::string fmt(double v) {
   return o.str();
 }
 
-// The forward runs a fit may take: every stage's budget and the covariance's.
-long evaluation_budget(const FitConfig& config) {
-  long budget = 1;
-  for (const StageSpec& stage : config.pipeline) {
-    budget += stage.method == "multistart" ? stage.starts * stage.max_evaluations : stage.max_evaluations;
-  }
-  if (config.covariance) budget += 2 * static_cast<long>(config.parameters.size()) + 1;
-  return budget;
-}
-
-std::string duration_text(double seconds) {
-  if (!(seconds >= 0.0) || !std::isfinite(seconds)) return "unknown";
-  if (seconds < 90.0) return fmt(std::round(seconds)) + " s";
-  if (seconds < 5400.0) return fmt(std::round(seconds / 60.0)) + " min";
-  return fmt(std::round(seconds / 360.0) / 10.0) + " h";
-}
-
 // One progress line per batch of forward runs: runs out of the budget, the
 // best chi-square so far, and the time left if the budget is used up.
 std::function<void(const Objective&)> progress_line(const FitOptions& options, long budget,
@@ -58,7 +42,7 @@ std::function<void(const Objective&)> progress_line(const FitOptions& options, l
     const long done = o.evaluations();
     const double eta = done < budget ? elapsed / static_cast<double>(done) * static_cast<double>(budget - done) : 0.0;
     log(std::to_string(done) + " of at most " + std::to_string(budget) + " forward runs, best chi-square " +
-        fmt(o.best().chi_square) + ", " + duration_text(elapsed) + " elapsed, ETA at most " + duration_text(eta));
+        fmt(o.best().chi_square) + ", " + limits::describe_seconds(elapsed) + " elapsed, ETA at most " + limits::describe_seconds(eta));
   };
 }
 

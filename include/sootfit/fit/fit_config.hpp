@@ -85,6 +85,11 @@ struct FitConfig {
 // the file, the key and what was expected.
 FitConfig read_fit_config(const std::string& path);
 
+// The most forward runs a stage may take (a multistart: each start's budget),
+// and a whole fit: the start point, every stage and the covariance's 2n + 1.
+long stage_budget(const StageSpec& stage);
+long evaluation_budget(const FitConfig& config);
+
 // The NLopt algorithm names the configuration accepts.
 const std::vector<std::string>& nlopt_method_names();
 
