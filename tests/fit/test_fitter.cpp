@@ -514,6 +514,29 @@ TEST_F(Fitter, RejectsAnEmptyPipeline) {
   EXPECT_TRUE(contains(message, "optimizer.pipeline")) << message;
 }
 
+// The keys of the trust features are checked like the others: a multistart
+// needs K >= 2 starts; `local` exists only on a multistart stage; profile
+// intervals need the covariance; intervals is "wald" or "profile".
+TEST_F(Fitter, RejectsBadMultistartAndIntervalKeys) {
+  std::string m = config_error("one_start", base_config(json::array({{{"method", "multistart"}, {"starts", 1}}})));
+  EXPECT_TRUE(contains(m, "optimizer.pipeline.0.starts")) << m;
+  m = config_error("local_on_ceres", base_config(json::array({{{"method", "ceres"}, {"local", "ceres"}}})));
+  EXPECT_TRUE(contains(m, "optimizer.pipeline.0")) << m;
+  EXPECT_TRUE(contains(m, "local")) << m;
+  m = config_error("bad_local", base_config(json::array({{{"method", "multistart"}, {"local", "GN_DIRECT_L"}}})));
+  EXPECT_TRUE(contains(m, "optimizer.pipeline.0.local")) << m;
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["optimizer"]["intervals"] = "profile";
+  config["optimizer"]["covariance"] = false;
+  m = config_error("profile_without_covariance", config);
+  EXPECT_TRUE(contains(m, "optimizer.intervals")) << m;
+  EXPECT_TRUE(contains(m, "\"covariance\": true")) << m;
+  config["optimizer"].erase("covariance");
+  config["optimizer"]["intervals"] = "bootstrap";
+  m = config_error("unknown_intervals", config);
+  EXPECT_TRUE(contains(m, "optimizer.intervals")) << m;
+}
+
 // An unknown feature name must be refused like every other configuration
 // error: by read_fit_config (fit_config.hpp: "Reads and checks a fit
 // configuration; bad input throws InputError naming the file, the key and
