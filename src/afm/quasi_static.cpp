@@ -6,6 +6,7 @@
 #include <map>
 
 #include "sootfit/afm/experiment.hpp"
+#include "sootfit/afm/hanging_cluster.hpp"
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/dem/fire_relaxation.hpp"
 
@@ -16,12 +17,14 @@ namespace {
 // What touches what, and how many necks broke so far: a snap changes it.
 struct Topology {
   std::size_t breaks = 0;
+  bool overstressed = false;  // a neck held at or above E_crit (Simulation::hold_ruptures)
   std::map<std::string, std::vector<std::size_t>> touching;  // "tip", "substrate", "pair": who touches, ascending
 };
 
 Topology topology_of(const dem::Simulation& sim) {
   Topology t;
   t.breaks = sim.breaks().size();
+  t.overstressed = sim.necks_overstressed();
   for (const auto& [name, who] : sim.touching()) {
     const std::string label = name == "tip" || name == "substrate" ? name : "pair";
     if (name != "air_drag") t.touching[label] = who;
@@ -39,7 +42,7 @@ struct Moves {
 // The kinds of snap between two topologies, '+'-joined ("" when none).
 std::string snap_kind(const Topology& before, const Topology& after, const Moves& moves, double jump_m) {
   std::vector<std::string> kinds;
-  if (after.breaks > before.breaks) kinds.push_back("neck_rupture");
+  if (after.breaks > before.breaks || after.overstressed) kinds.push_back("neck_rupture");
   static const std::vector<std::size_t> none;
   for (const auto& [label, now] : after.touching) {
     const auto was = before.touching.find(label);
@@ -70,7 +73,15 @@ class QuasiStaticRun {
     relax_.force_tolerance_N = path_.force_tolerance_N;
     relax_.torque_tolerance_N_m = path_.force_tolerance_N * scene.dem.particles.radius_m;
     relax_.max_steps = path_.max_relax_steps;
-    relax_.settle = [this]() { return tip_.settle_if_free(sim_.state()); };
+    relax_.mass_scaling = path_.mass_scaling;
+    relax_.settle = [this]() { return tip_.settle_if_free(sim_.state()) || settle_tip_cluster(); };
+    const dem::SimulationSpec& spec = scene.dem;
+    reach_.radius_m = spec.particles.radius_m;
+    reach_.pair_gap_m = spec.hamaker ? spec.hamaker->cutoff_gap_m : 0.0;
+    if (spec.substrate) {
+      reach_.substrate_z_m = spec.substrate->z_m;
+      reach_.substrate_gap_m = 0.0;  // touching: a contact makes the cluster's mode stiff
+    }
     const double approach = path_.start_z_m - (path_.turnaround_z_m ? *path_.turnaround_z_m : path_.approach_limit_z_m);
     travel_total_m_ = approach + std::abs(path_.final_z_m - (path_.start_z_m - approach));
   }
@@ -152,10 +163,11 @@ class QuasiStaticRun {
       step_now_m_ = step;
       const bool can_refine = step > path_.min_step_m * (1.0 + 1e-9);
       Attempt a = attempt(base_z_ + dir * step, can_refine);
-      if (!a.stopped && !a.kind.empty() && !can_refine && path_.snap_dynamics_s > 0.0) {
-        // The snap is located: take its step again along the real path.
+      if (!a.stopped && !a.kind.empty() && !can_refine) {
+        // The snap is located: take its step again along the real path, on
+        // which necks break (with snap_dynamics_s = 0, a relaxation that breaks them).
         sim_.restore(a.before);
-        a = attempt(base_z_ + dir * step, false, path_.snap_dynamics_s);
+        a = attempt(base_z_ + dir * step, false, path_.snap_dynamics_s, true);
       }
       if (a.stopped) {
         sim_.restore(a.before);  // the outputs hold the last equilibrium, not half a trial
@@ -200,15 +212,25 @@ class QuasiStaticRun {
     bool stopped = false;
   };
 
-  // Moves the base to z and relaxes (reporting progress on the way). With
+  // Moves the base to z and relaxes (reporting progress on the way). Necks
+  // do not break on the way unless `ruptures` (or with dynamics): a neck
+  // whose energy at the equilibrium reached is at or above E_crit makes the
+  // step a snap (neck_rupture), located like any other and then taken again
+  // with `ruptures`, so that where a neck breaks does not depend on how far
+  // a relaxation path overshoots the equilibrium. With
   // `give_up_on_snap`, the relaxation stops as soon as the step shows a snap
   // that cannot undo itself (a neck broke, the tip or a particle jumped), so
   // that it is taken again smaller; contacts that open or close for a moment
   // on the way count only in the relaxed state. With `dynamics_s` > 0, the
   // step first runs that long (or until its kinetic energy has died down) with
   // the model's ordinary dynamics: the path of a snap.
-  Attempt attempt(double z, bool give_up_on_snap, double dynamics_s = 0.0) {
+  Attempt attempt(double z, bool give_up_on_snap, double dynamics_s = 0.0, bool ruptures = false) {
     Attempt a{sim_.checkpoint(), {}, {}, "", 0.0, 0.0, false};
+    struct Held {  // released whatever becomes of the trial
+      dem::Simulation& sim;
+      Held(dem::Simulation& s, bool held) : sim(s) { sim.hold_ruptures(held); }
+      ~Held() { sim.hold_ruptures(false); }
+    } held{sim_, !ruptures && dynamics_s == 0.0};
     const std::uint64_t steps_before = sim_.steps_done();
     struct Count {  // every step integrated counts, whatever becomes of the trial
       const dem::Simulation& sim;
@@ -230,6 +252,12 @@ class QuasiStaticRun {
       return a;
     }
     dem::RelaxationParams params = relax_;
+    // After a snap's ordinary dynamics, the rest of its way down runs with
+    // the physical inertia too: where a particle set moving by a snap comes
+    // to rest (whether it lands in contact) depends on the path, and the
+    // path of the physical inertia is the one the dynamic runs follow
+    // (check b, README). Mass scaling is for the equilibria in between.
+    if (dynamics_s > 0.0) params.mass_scaling = false;
     params.abandon = [&]() {
       report_progress();
       if (!give_up_on_snap) return false;
@@ -265,6 +293,45 @@ class QuasiStaticRun {
       if (k > 1000 && kinetic <= 1e-4 * peak) break;
     }
     return true;
+  }
+
+  // The tip on its cantilever and the particles it holds (hanging_cluster.hpp)
+  // move together on the cantilever spring, a mode far slower than any
+  // other, whenever none of them touches the substrate. Its coordinate, the
+  // rigid z-shift of tip and cluster, is set here by one secant step: the
+  // net force on them (the spring, and the substrate's attraction if any)
+  // over the spring's stiffness. A shift changes no force between them. It
+  // is kept only when the net force falls and the cluster stays the same
+  // (nothing else comes within reach). True when it moved.
+  bool settle_tip_cluster() {
+    if (!tip_.coupled()) return false;
+    const std::vector<dem::PairIndex> necks = sim_.necks() ? sim_.necks()->bonded_pairs() : std::vector<dem::PairIndex>{};
+    const std::vector<std::size_t> cluster = hanging_cluster(sim_.state(), tip_.acted_on(sim_.state()), necks, reach_);
+    if (cluster.empty()) return false;
+    auto net_force = [&]() {
+      double f = sim_.free_coordinates().front().force_N;
+      for (std::size_t i : cluster) f += sim_.state().f[i].z();
+      return f;
+    };
+    const double net_before = net_force();
+    if (std::abs(net_before) < path_.force_tolerance_N) return false;
+    const dem::Simulation::Checkpoint before = sim_.checkpoint();
+    const double dz = net_before / scene_.cantilever.k_c_N_m;
+    dem::ParticleState& s = sim_.mutable_state();
+    for (std::size_t i : cluster) {
+      s.x[i].z() += dz;
+      s.v[i].setZero();
+      s.w[i].setZero();
+    }
+    tip_.shift_on_cantilever(dz);
+    sim_.refresh_forces();
+    if (std::abs(net_force()) < std::abs(net_before) &&
+        hanging_cluster(s, tip_.acted_on(s), necks, reach_) == cluster) {
+      return true;
+    }
+    sim_.restore(before);
+    sim_.refresh_forces();
+    return false;
   }
 
   // How far the particles and the tip moved from where they were.
@@ -334,6 +401,7 @@ class QuasiStaticRun {
   const RunOptions& options_;
   ExperimentResult& result_;
   dem::RelaxationParams relax_;
+  ClusterReach reach_;
   Topology topology_;
   double base_z_ = 0.0;
   double step_now_m_ = 0.0;        // the step being tried

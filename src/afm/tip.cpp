@@ -156,14 +156,37 @@ std::optional<dem::FreeCoordinate> TipBody::free_coordinate() {
   return dem::FreeCoordinate{&deflection_rate_, force_z_ - c.k_c_N_m * deflection_ - c.gamma_kg_s * deflection_rate_};
 }
 
-bool TipBody::acts_on_any(const dem::ParticleState& s, const Vec3& apex) const {
-  const double reach2 = reach_ * reach_;
+bool TipBody::acts_on(const Vec3& x, const Vec3& apex) const {
+  if ((x - apex).squaredNorm() > reach_ * reach_) return false;
   const double cutoff = params_.hamaker ? params_.hamaker->cutoff_gap_m : 0.0;
+  return closest_surface_point(params_.geometry, apex, x).distance - radius_ < cutoff;
+}
+
+bool TipBody::acts_on_any(const dem::ParticleState& s, const Vec3& apex) const {
   for (std::size_t i = 0; i < s.size(); ++i) {
-    if ((s.x[i] - apex).squaredNorm() > reach2) continue;
-    if (closest_surface_point(params_.geometry, apex, s.x[i]).distance - radius_ < cutoff) return true;
+    if (acts_on(s.x[i], apex)) return true;
   }
   return false;
+}
+
+std::vector<std::size_t> TipBody::acted_on(const dem::ParticleState& s) const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (acts_on(s.x[i], apex_)) out.push_back(i);
+  }
+  return out;
+}
+
+void TipBody::shift_on_cantilever(double dz_m) {
+  deflection_ += dz_m;
+  deflection_rate_ = 0.0;
+  apex_.z() = base_z_ + deflection_;
+}
+
+void TipBody::put_at_rest() {
+  deflection_ = 0.0;
+  deflection_rate_ = 0.0;
+  apex_.z() = base_z_;
 }
 
 bool TipBody::settle_if_free(const dem::ParticleState& s) {
@@ -174,9 +197,7 @@ bool TipBody::settle_if_free(const dem::ParticleState& s) {
     const Vec3 apex(apex_.x(), apex_.y(), base_z_ + deflection_ * (1.0 - static_cast<double>(k) / checks));
     if (acts_on_any(s, apex)) return false;
   }
-  deflection_ = 0.0;
-  deflection_rate_ = 0.0;
-  apex_.z() = base_z_;
+  put_at_rest();
   return true;
 }
 

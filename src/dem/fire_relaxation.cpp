@@ -45,6 +45,39 @@ double power(const ParticleState& s, const std::vector<FreeCoordinate>& free) {
   return p;
 }
 
+// Mass scaling: each particle's mass and moment of inertia raised so that
+// dt_s is stable, by the factors the most crowded particle needs (the
+// stability estimate's coordination) times the share of that crowding a
+// particle with fewer necks has (time_step.hpp: the limit falls as
+// 0.85/sqrt(z) with z necks on a particle; the factor is taken in proportion
+// to that, not its square, which is what the damping-limited modes need and
+// more than the spring-limited ones do). The bodies (the tip) take the
+// factors of the most crowded particle.
+Simulation::InertiaScaling relaxation_inertia(const Simulation& sim, double dt_s) {
+  const TimeStepEstimate& e = sim.time_step_estimate();
+  const InertiaScale most = inertia_scale_for(e, dt_s);
+  const std::size_t n = sim.state().size();
+  std::vector<int> degree(n, 0);
+  if (sim.necks()) {
+    for (const PairIndex& pair : sim.necks()->bonded_pairs()) {
+      ++degree[static_cast<std::size_t>(pair.first)];
+      ++degree[static_cast<std::size_t>(pair.second)];
+    }
+  }
+  auto crowding = [](int z) { return z >= 2 ? 0.85 / std::sqrt(static_cast<double>(z)) : 1.0; };
+  const double crowded = crowding(std::max(e.coordination, 1));
+  Simulation::InertiaScaling out;
+  out.mass.resize(n);
+  out.inertia.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double share = crowded / crowding(degree[i]);  // <= 1
+    out.mass[i] = std::max(1.0, most.mass * share);
+    out.inertia[i] = std::max(1.0, most.inertia * share);
+  }
+  out.bodies = most.mass;
+  return out;
+}
+
 bool within(const ForceResidual& r, const RelaxationParams& p) {
   return r.force_N < p.force_tolerance_N && r.torque_N_m < p.torque_tolerance_N_m;
 }
@@ -67,14 +100,26 @@ RelaxationResult relax(Simulation& sim, const RelaxationParams& p, const std::at
   RelaxationResult result;
   ParticleState& s = sim.mutable_state();
   const double dt0 = sim.dt_s();
-  const double dt_max = std::max(
+  double dt_max = std::max(
       dt0, std::min(p.dt_max_factor * dt0, p.dt_max_fraction_of_limit * sim.time_step_estimate().dt_stability_limit_s));
+  struct PhysicalInertiaAfter {
+    Simulation& sim;
+    ~PhysicalInertiaAfter() { sim.set_inertia_scaling({}); }
+  } physical_after{sim};
+  if (p.mass_scaling) {
+    dt_max = p.scaled_dt_max_factor * dt0;
+    sim.set_inertia_scaling(relaxation_inertia(sim, dt_max / p.dt_max_fraction_of_limit));
+  }
   const double dt_min = 0.02 * dt0;
   std::vector<FreeCoordinate> free = sim.free_coordinates();
 
   // Starts from rest: the static forces decide.
   stop_all(s, free);
   sim.refresh_forces();
+  if (p.settle && p.settle()) {
+    sim.refresh_forces();
+    free = sim.free_coordinates();
+  }
   ForceResidual r = force_residual(sim);
   double dt = dt0, alpha = p.alpha_start;
   int positive = 0;

@@ -60,6 +60,14 @@ std::vector<NeckBreak> NeckModel::break_overstressed(double time_s) {
   return breaks;
 }
 
+bool NeckModel::overstressed() const {
+  if (!breakable_) return false;
+  for (std::size_t k = 0; k < necks_.size(); ++k) {
+    if (energy_[k] >= necks_[k].e_crit_J) return true;
+  }
+  return false;
+}
+
 std::vector<PairIndex> NeckModel::bonded_pairs() const {
   std::vector<PairIndex> pairs;
   pairs.reserve(necks_.size());

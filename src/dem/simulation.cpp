@@ -112,18 +112,29 @@ void Simulation::step() {
   const double dt = dt_s_;
   const double half_over_m = 0.5 * dt / mass_;
   const double half_over_i = 0.5 * dt / inertia_;
+  const bool scaled = !scaling_.mass.empty();
+  // A body's kick over half_dt / s is the kick of a body s times heavier.
+  const double half_dt_bodies = scaled ? 0.5 * dt / scaling_.bodies : 0.5 * dt;
+  auto kick_particles = [&](std::size_t i) {
+    if (scaled) {
+      state_.v[i] += (half_over_m / scaling_.mass[i]) * state_.f[i];
+      state_.w[i] += (half_over_i / scaling_.inertia[i]) * state_.tau[i];
+    } else {
+      state_.v[i] += half_over_m * state_.f[i];
+      state_.w[i] += half_over_i * state_.tau[i];
+    }
+  };
   double max_speed2 = 0.0;
   double max_spin2 = 0.0;
   for (std::size_t i = 0; i < state_.size(); ++i) {
-    state_.v[i] += half_over_m * state_.f[i];
-    state_.w[i] += half_over_i * state_.tau[i];
+    kick_particles(i);
     max_speed2 = std::max(max_speed2, state_.v[i].squaredNorm());
     max_spin2 = std::max(max_spin2, state_.w[i].squaredNorm());
     state_.x[i] += dt * state_.v[i];
   }
   check_stability(max_speed2, max_spin2);
   for (const auto& it : interactions_) {
-    it->kick(0.5 * dt);
+    it->kick(half_dt_bodies);
     it->drift(time_s_ + dt, dt);
   }
   if (track_orientation_) {
@@ -136,14 +147,11 @@ void Simulation::step() {
     }
   }
   compute_forces(dt);
-  for (std::size_t i = 0; i < state_.size(); ++i) {
-    state_.v[i] += half_over_m * state_.f[i];
-    state_.w[i] += half_over_i * state_.tau[i];
-  }
-  for (const auto& it : interactions_) it->kick(0.5 * dt);
+  for (std::size_t i = 0; i < state_.size(); ++i) kick_particles(i);
+  for (const auto& it : interactions_) it->kick(half_dt_bodies);
   time_s_ += dt;
   ++steps_;
-  if (necks_) {
+  if (necks_ && !ruptures_held_) {
     for (const NeckBreak& b : necks_->break_overstressed(time_s_)) {
       if (pair_list_) pair_list_->unbond(b.i, b.j);
       breaks_.push_back(b);

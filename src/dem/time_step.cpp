@@ -11,14 +11,20 @@ namespace sootfit::dem {
 
 namespace {
 
-// Effective inverse masses (in units of 1/m) of the modes of a pair of equal
-// spheres and of a sphere on an immovable body. I = 2/5 m R^2, so a torque
-// through lever R acts on R^2/I = 2.5/m.
-struct InverseMass {
-  double normal, sliding, rotation;
+// Effective inverse masses (in units of 1/m, split into the share of the
+// translation and of the rotation) of the modes of a pair of equal spheres
+// and of a sphere on an immovable body. I = 2/5 m R^2, so a torque through
+// lever R acts on R^2/I = 2.5/m.
+// The total is kept as written, so that the limit is the same number it was
+// before the split was recorded.
+struct ModeMass {
+  double total, translation, rotation;
 };
-constexpr InverseMass kPair{2.0, 2.0 + 5.0, 5.0};
-constexpr InverseMass kWall{1.0, 1.0 + 2.5, 2.5};
+struct InverseMass {
+  ModeMass normal, sliding, rotation;
+};
+constexpr InverseMass kPair{{2.0, 2.0, 0.0}, {2.0 + 5.0, 2.0, 5.0}, {5.0, 0.0, 5.0}};
+constexpr InverseMass kWall{{1.0, 1.0, 0.0}, {1.0 + 2.5, 1.0, 2.5}, {2.5, 0.0, 2.5}};
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
@@ -33,8 +39,10 @@ struct Tracker {
   double inv_m;
   double limit = kInfinity;
 
-  void mode(double k, double gamma, double inv_mass, const std::string& what) {
+  void mode(double k, double gamma, ModeMass im, const std::string& what) {
     if (k <= 0.0 && gamma <= 0.0) return;
+    e.modes.push_back({k, gamma, im.translation * inv_m, im.rotation * inv_m});
+    const double inv_mass = im.total;
     const double omega = std::sqrt(std::max(k, 0.0) * inv_mass * inv_m);
     const double rate = gamma * inv_mass * inv_m;
     if (e.non_finite_source.empty() && !(std::isfinite(omega) && std::isfinite(rate))) {
@@ -61,13 +69,17 @@ struct Tracker {
     mode(p.torsion.k, p.torsion.gamma, im.rotation, who + " torsion");
   }
   // The slope of the Hamaker force at h0, where it is steepest.
-  void hamaker(const HamakerLaw& law, double radius, double inv_mass, const std::string& who) {
+  void hamaker(const HamakerLaw& law, double radius, ModeMass inv_mass, const std::string& who) {
     if (!law.enabled()) return;
     const double h = law.h0_m, dh = 1e-4 * law.h0_m;
     const double slope = (law.unsaturated_attraction(radius, h) - law.unsaturated_attraction(radius, h + dh)) / dh;
     mode(slope, 0.0, inv_mass, who + " Hamaker");
   }
 };
+
+double crowding_factor(int coordination) {
+  return coordination >= 2 ? 0.85 / std::sqrt(static_cast<double>(coordination)) : 1.0;
+}
 
 int max_neck_degree(const std::vector<Neck>& necks) {
   std::map<int, int> degree;
@@ -99,13 +111,16 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
   for (const SurfaceContact& surface : spec.other_surfaces) {
     // A movable body adds its inverse mass to the particle's (in units of 1/m).
     const double extra = surface.body_mass_kg > 0.0 ? spec.particles.mass_kg() / surface.body_mass_kg : 0.0;
-    t.contact(surface.contact, {kWall.normal + extra, kWall.sliding + extra, kWall.rotation}, surface.name + " contact");
+    const InverseMass im{{kWall.normal.total + extra, kWall.normal.translation + extra, 0.0},
+                         {kWall.sliding.total + extra, kWall.sliding.translation + extra, kWall.sliding.rotation},
+                         kWall.rotation};
+    t.contact(surface.contact, im, surface.name + " contact");
   }
   if (spec.air_drag) {
     // Pure damping of each sphere's velocity and (through lever R) spin.
     const AirDrag drag(*spec.air_drag, R);
-    t.mode(0.0, drag.translational_coefficient_kg_s(), 1.0, "air drag (translation)");
-    t.mode(0.0, drag.rotational_coefficient_kg_m2_s() / (R * R), 2.5, "air drag (rotation)");
+    t.mode(0.0, drag.translational_coefficient_kg_s(), {1.0, 1.0, 0.0}, "air drag (translation)");
+    t.mode(0.0, drag.rotational_coefficient_kg_m2_s() / (R * R), {2.5, 0.0, 2.5}, "air drag (rotation)");
   }
   if (spec.necks && !spec.necks->necks.empty()) {
     const ContactParams& b = spec.necks->params.bonded;
@@ -119,12 +134,52 @@ TimeStepEstimate estimate_time_step(const SimulationSpec& spec) {
     }
     e.coordination = max_neck_degree(spec.necks->necks);
   }
-  const double crowding = e.coordination >= 2 ? 0.85 / std::sqrt(static_cast<double>(e.coordination)) : 1.0;
+  const double crowding = crowding_factor(e.coordination);
   e.dt_stability_limit_s = t.limit * crowding;
   if (crowding < 1.0) e.limit_source += " (" + std::to_string(e.coordination) + " necks on one particle)";
   const double by_accuracy = e.omega_max_rad_s > 0 ? kAccuracyOmegaDt / e.omega_max_rad_s : kInfinity;
   e.dt_recommended_s = std::min(by_accuracy, kRecommendedFractionOfLimit * e.dt_stability_limit_s);
   return e;
+}
+
+double stability_limit_s(const TimeStepEstimate& e, const InertiaScale& scale) {
+  double limit = kInfinity;
+  for (const StepMode& m : e.modes) {
+    const double inv_mass = m.inv_translation_1_kg / scale.mass + m.inv_rotation_1_kg / scale.inertia;
+    limit = std::min(limit, mode_limit(std::sqrt(m.k * inv_mass), m.gamma * inv_mass));
+  }
+  return limit * crowding_factor(e.coordination);
+}
+
+namespace {
+
+// Smallest factor c >= 1 for which `stable(c)` holds (stable is monotone in c),
+// to within 1 %; `stable` must hold for some c below 1e12.
+template <class Stable>
+double smallest_stable_factor(Stable stable) {
+  if (stable(1.0)) return 1.0;
+  double lo = 1.0, hi = 2.0;
+  while (!stable(hi) && hi < 1e12) lo = hi, hi *= 2.0;
+  while (hi > 1.01 * lo) {
+    const double mid = std::sqrt(lo * hi);
+    (stable(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+}  // namespace
+
+InertiaScale inertia_scale_for(const TimeStepEstimate& e, double dt_s) {
+  constexpr double kLarge = 1e300;
+  auto stable = [&](double mass, double inertia) { return stability_limit_s(e, {mass, inertia}) >= dt_s; };
+  // Translation and rotation apart (each with the other frozen), then both by one factor for the modes they share.
+  InertiaScale s;
+  s.mass = smallest_stable_factor([&](double c) { return stable(c, kLarge); });
+  s.inertia = smallest_stable_factor([&](double c) { return stable(kLarge, c); });
+  const double both = smallest_stable_factor([&](double c) { return stable(c * s.mass, c * s.inertia); });
+  s.mass *= both;
+  s.inertia *= both;
+  return s;
 }
 
 double time_step_of(const SimulationSpec& spec) {

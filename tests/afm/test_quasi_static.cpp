@@ -237,3 +237,35 @@ TEST(QuasiStatic, TriggerForceTurnsTheApproach) {
   // One step of 0.1 nm on the 0.01 N/m cantilever adds at most 1e-12 N.
   EXPECT_LT(most, 5e-12 + 1.1e-12);
 }
+
+// A fragment hanging on the tip (afm/hanging_cluster.hpp). The 20-particle
+// aggregate (all 19 necks unbreakable) on a substrate without adhesion
+// (hamaker.substrate.A_J = 0), the pyramid tip on a 5e-3 N/m cantilever:
+// the tip grabs the aggregate and lifts all of it off. Once the aggregate
+// hangs beyond the substrate's reach, nothing outside acts on tip and
+// aggregate together but the cantilever, so the apparent force must be
+// zero. A per-particle criterion alone stops with up to 20 particles each
+// pulled by just under force_tolerance_N, i.e. up to 20 tolerances on the
+// tip; the hanging aggregate is moved with the tip to the spring's rest,
+// so the curve shows no more than one tolerance there.
+TEST(QuasiStatic, AnAggregateHangingOnTheTipLeavesTheCantileverAtRest) {
+  const std::vector<io::SceneOverride> o = {io::SceneOverride::parse("cantilever.mode=coupled"),
+                                            io::SceneOverride::parse("cantilever.k_c_N_m=0.005"),
+                                            io::SceneOverride::parse("hamaker.substrate.A_J=0"),
+                                            io::SceneOverride::parse("protocol.final_height_m=1.2e-7")};
+  const afm::Scene scene = io::read_scene(kStudy + "aggregate20.json", o);
+  const afm::ExperimentResult r = run(scene);
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.unrelaxed_steps, 0u);
+  const double tol = scene.quasi_static->force_tolerance_N;
+  // The lowest particle of the lifted aggregate lies about 40 nm above the
+  // substrate at the end (the deposited aggregate is 3 particles thick,
+  // lifted from a 3 nm gap by about 40 nm of base travel beyond its top).
+  std::size_t hanging_rows = 0;
+  for (const afm::CurveSample& c : r.curve) {
+    if (c.base_z_m < 1.1e-7) continue;
+    ++hanging_rows;
+    EXPECT_LT(std::abs(c.force_apparent_N), tol) << "base at " << c.base_z_m;
+  }
+  EXPECT_GT(hanging_rows, 0u);
+}

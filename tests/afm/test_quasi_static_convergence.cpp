@@ -164,3 +164,76 @@ TEST(QuasiStaticConvergence, CheckCChain3ConvergesInStepAndTolerance) { expect_c
 // The 20-particle aggregate (aggregate20.json) is left to the study: its
 // quasi-static run alone takes about 25 s, its refined run about twice that,
 // and its dynamic run at 0.03 m/s about a minute, beyond this file's budget.
+
+namespace {
+
+const afm::SnapEvent* first_event_breaking(const afm::ExperimentResult& r) {
+  for (const afm::SnapEvent& e : r.events) {
+    if (e.necks_broken > 0) return &e;
+  }
+  return nullptr;
+}
+
+// The part of a curve before its first neck rupture (a branch point: where
+// the freed particle comes to rest can depend on the path at the level of
+// the force tolerance), with the events before it.
+afm::ExperimentResult before_first_rupture(const afm::ExperimentResult& r) {
+  afm::ExperimentResult out = r;
+  out.events.clear();
+  for (const afm::SnapEvent& e : r.events) {
+    if (e.necks_broken > 0) {
+      out.curve.resize(e.row_before + 1);
+      break;
+    }
+    out.events.push_back(e);
+  }
+  return out;
+}
+
+}  // namespace
+
+// Mass scaling (dem::RelaxationParams::mass_scaling, issue 18): inertia enters
+// no static force, so relaxing with scaled masses must reach the same
+// equilibria as relaxing with the physical ones. Compared like check c (the
+// relaxation path only differs, not the settings): the same events at the
+// same base heights (shift at most one min_step_m, since both locate a snap
+// to within min_step_m), and away from them a difference of the apparent
+// force of at most a few force tolerances: each run stops once every net
+// force is below force_tolerance_N, so two runs of one equilibrium differ by
+// about that much, not by more. The dimer is compared whole. chain3 up to
+// its neck rupture, whose base height must agree to within min_step_m: after
+// it, where the freed particles come to rest follows the path of the snap's
+// relaxation (with friction, a path-dependent state), and the two curves
+// differ by up to 19 tolerances (of 5e-13 N, against a peak of 3.4e-10 N).
+TEST(QuasiStaticConvergence, MassScalingReachesTheSameEquilibria) {
+  for (const std::string name : {"dimer", "chain3"}) {
+    const Case& c = quasi_static_case(name);
+    ASSERT_TRUE(c.scene.quasi_static->mass_scaling) << "the scenes relax with mass scaling by default";
+    afm::Scene physical = c.scene;
+    physical.quasi_static->mass_scaling = false;
+    const afm::ExperimentResult r = run(physical);
+    ASSERT_TRUE(r.complete);
+    EXPECT_EQ(r.unrelaxed_steps, 0u);
+    const double min_step = c.scene.quasi_static->min_step_m;
+    const afm::SnapEvent* rupture_scaled = first_event_breaking(c.quasi_static);
+    const afm::SnapEvent* rupture_physical = first_event_breaking(r);
+    ASSERT_EQ(rupture_scaled == nullptr, rupture_physical == nullptr) << name;
+    if (rupture_scaled) EXPECT_LE(std::abs(rupture_scaled->base_z_m - rupture_physical->base_z_m), min_step * (1 + 1e-9));
+    const bool whole = name == "dimer";
+    const fit::RefinementComparison d =
+        whole ? fit::compare_refinement(c.quasi_static, r, c.scene.quasi_static->step_m)
+              : fit::compare_refinement(before_first_rupture(c.quasi_static), before_first_rupture(r),
+                                        c.scene.quasi_static->step_m);
+    const double tol = c.scene.quasi_static->force_tolerance_N;
+    std::cout << name << (whole ? "" : " before its rupture") << ", physical inertia: max change "
+              << d.max_away_rel * d.peak_N / tol << " tolerances, events " << d.events_coarse << "/" << d.events_fine
+              << "/" << d.events_matched << ", shift " << d.max_event_shift_m / min_step
+              << " min steps; relaxation steps " << r.steps_done << " physical, " << c.quasi_static.steps_done
+              << " scaled\n";
+    EXPECT_GT(d.events_coarse, 0u) << name;
+    EXPECT_EQ(d.events_matched, d.events_coarse) << name;
+    EXPECT_EQ(d.events_fine, d.events_coarse) << name;
+    EXPECT_LE(d.max_event_shift_m, min_step * (1 + 1e-9)) << name;
+    EXPECT_LT(d.max_away_rel * d.peak_N, 5 * tol) << name;
+  }
+}

@@ -109,3 +109,33 @@ TEST(Stability, AutomaticStepRunsStably) {
   sim.run(10000);
   EXPECT_LE(sim.kinetic_energy_J() + sim.potential_energy_J(), e0);
 }
+
+// Mass scaling for the quasi-static relaxation (time_step.hpp,
+// inertia_scale_for): a step dt is stable for a mode when
+// (w dt)^2 + 2 r dt < 4 (crowding aside). With the masses multiplied by s,
+// w^2 and r fall by s, so the smallest stable factor of one mode is
+// s = (w^2 dt^2 + 2 r dt) / 4. For the set-A neck's normal mode (k = 1e5 N/m,
+// gamma = 1.25e-7 kg/s on the inverse mass 2/m, the crowding of 2 necks on
+// the middle particle taken out of dt first) at dt = 1e-12 s that is 17.7;
+// the rotation-only modes (rolling, torsion) need their own, smaller factor,
+// and the sliding mode, which moves both, raises both by one common factor.
+TEST(Stability, MassScalingMakesTheAskedStepStable) {
+  const dem::TimeStepEstimate e = dem::estimate_time_step(necked_chain(0.0));
+  const double m = test::set_a_particles().mass_kg();
+  const double dt = 1e-12;
+  const dem::InertiaScale s = dem::inertia_scale_for(e, dt);
+  EXPECT_GE(dem::stability_limit_s(e, s), dt);
+  // 1 % lighter is unstable: the factors are the smallest (to their 1 % bisection).
+  EXPECT_LT(dem::stability_limit_s(e, {s.mass / 1.02, s.inertia / 1.02}), dt);
+  // The normal mode alone, in closed form, bounds the translation factor from below.
+  const double dt_free = dt / (0.85 / std::sqrt(2.0));
+  const double w2 = 2 * 1e5 / m, r = 2 * 1.25e-7 / m;
+  const double s_normal = (w2 * dt_free * dt_free + 2 * r * dt_free) / 4;
+  EXPECT_NEAR(s_normal, 17.7, 0.1);
+  EXPECT_GE(s.mass, s_normal * 0.99);
+  // At the physical limit no scaling is needed; the unscaled limit is the estimate's.
+  EXPECT_EQ(dem::stability_limit_s(e, {}), e.dt_stability_limit_s);
+  const dem::InertiaScale none = dem::inertia_scale_for(e, 0.9 * e.dt_stability_limit_s);
+  EXPECT_EQ(none.mass, 1.0);
+  EXPECT_EQ(none.inertia, 1.0);
+}

@@ -31,6 +31,7 @@ struct QuasiStaticPath {
   double force_tolerance_N = 0.0;        // equilibrium: every net force below this ...
   std::uint64_t max_relax_steps = 0;     // ... within this many relaxation steps
   double snap_dynamics_s = 0.0;          // a located snap first runs this long with ordinary dynamics
+  bool mass_scaling = true;              // relaxation inertia scaled (dem::RelaxationParams::mass_scaling)
 };
 
 // A snap between two equilibria of the curve.

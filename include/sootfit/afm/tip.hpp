@@ -74,6 +74,13 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   // way to its spring's rest position, is put there at rest (its one
   // equilibrium). True when it moved; the caller then re-evaluates forces.
   bool settle_if_free(const dem::ParticleState& state);
+  // The particles the tip acts on now: touching it, or within its Hamaker cut-off.
+  std::vector<std::size_t> acted_on(const dem::ParticleState& state) const;
+  // On the cantilever: the tip at its spring's rest position, at rest
+  // (quasi-static shortcuts; the caller re-evaluates forces).
+  void put_at_rest();
+  // On the cantilever: the tip moved by dz_m (its deflection with it), at rest.
+  void shift_on_cantilever(double dz_m);
   // Holds the tip still on its cantilever (its velocity zero, its kicks
   // ignored) while `frozen`: a real cantilever is some 1e8 times heavier than
   // a particle and does not move within the nanoseconds of a snap.
@@ -91,6 +98,7 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   template <bool kContact, class M, bool kHamaker>
   void loop(dem::ParticleState& state, double hist_dt);
   double velocity_z() const;
+  bool acts_on(const Vec3& x, const Vec3& apex) const;
   bool acts_on_any(const dem::ParticleState& state, const Vec3& apex) const;
 
   TipParams params_;

@@ -16,6 +16,15 @@
 // friction the state reached can depend on the path; that is why the
 // quasi-static curves are checked against slow dynamic runs (README).
 //
+// Mass scaling (RelaxationParams::mass_scaling, on by default): the
+// relaxation's inertia is not the physical one. Each particle's mass and
+// moment of inertia are raised so that a step of scaled_dt_max_factor times
+// the simulation's is stable (time_step.hpp, inertia_scale_for), particles
+// with fewer necks less than the most crowded one; the free coordinates'
+// bodies (the tip) take the most crowded particle's factor. No static force
+// depends on inertia, so the equilibria stay where they are; what changes
+// is the path, as with FIRE itself.
+//
 // Equilibrium: with every velocity set to zero, the largest net force on
 // any particle and on any free coordinate is below the force tolerance, and
 // the largest torque below the torque tolerance.
@@ -38,13 +47,27 @@ struct RelaxationParams {
   double alpha_start = 0.1;
   double f_alpha = 0.99;
   // Largest step: this many times the simulation's step, and at most this
-  // fraction of its stability limit.
+  // fraction of its stability limit: of the physical one without mass
+  // scaling; with it, the masses are raised until the step is that fraction.
   double dt_max_factor = 10.0;
   double dt_max_fraction_of_limit = 0.7;
+  // Mass scaling (relaxation only; Simulation::set_inertia_scaling): each
+  // particle's mass and moment of inertia, and the tip's mass, raised so that
+  // the largest step is stable, the particles with fewer necks less than the
+  // most crowded one. Inertia does not enter a static force, so it cannot
+  // move an equilibrium; it takes the dashpots' limit off the step and
+  // evens out the stiffest modes.
+  // The largest step is then this many times the simulation's step. On the
+  // published aggregate 5 (set A, whose neck dashpots set the physical limit)
+  // over 300 nm of retraction, 40 took 0.61 of the steps of 10; 100 took
+  // about as many as 40 (the spring-limited regime: beyond it a larger step
+  // only means proportionally heavier particles).
+  bool mass_scaling = true;
+  double scaled_dt_max_factor = 40.0;
   // Asked every check_every steps: true gives the relaxation up (the
   // quasi-static protocol stops a step as soon as it snaps, to take it again smaller).
   std::function<bool()> abandon;
-  // Asked as often: true when it moved the state to a known equilibrium of
+  // Asked at the start and as often: true when it moved the state to a known equilibrium of
   // some part of it (the free tip); forces are then re-evaluated.
   std::function<bool()> settle;
   std::uint64_t check_every = 200;

@@ -67,6 +67,9 @@ class NeckModel {
   // Removes every neck whose stored energy, as of the last add_forces, is at
   // least its E_crit; returns the breaks.
   std::vector<NeckBreak> break_overstressed(double time_s);
+  // Whether some neck's stored energy, as of the last add_forces, is at
+  // least its E_crit (what break_overstressed would remove).
+  bool overstressed() const;
 
   // Stored energy of neck k at `state` with its present history (the energy
   // compared with E_crit), and the same for every intact neck.

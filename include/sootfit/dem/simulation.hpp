@@ -36,6 +36,22 @@ class Simulation {
   void set_dt_s(double dt_s) { dt_s_ = dt_s; }
   ParticleState& mutable_state() { return state_; }
   void refresh_forces() { compute_forces(0.0); }
+  // Inertia for the relaxation dynamics only (mass scaling, fire_relaxation.hpp):
+  // factors >= 1 on each particle's mass and moment of inertia and on the
+  // bodies' masses (the free coordinates). Forces, and so equilibria, do not
+  // depend on them. Empty vectors: the physical inertia, as in any dynamics.
+  struct InertiaScaling {
+    std::vector<double> mass;     // per particle
+    std::vector<double> inertia;  // per particle
+    double bodies = 1.0;
+  };
+  void set_inertia_scaling(InertiaScaling scaling) { scaling_ = std::move(scaling); }
+  const InertiaScaling& inertia_scaling() const { return scaling_; }
+  // While held, necks at or above E_crit are kept (the quasi-static trials:
+  // a neck breaks where its equilibrium energy reaches E_crit, not where a
+  // relaxation path overshoots it); necks_overstressed() says whether any is.
+  void hold_ruptures(bool held) { ruptures_held_ = held; }
+  bool necks_overstressed() const { return necks_ && necks_->overstressed(); }
   // The free coordinates of the bodies the interactions own (the coupled tip).
   std::vector<FreeCoordinate> free_coordinates();
   // Per interaction, its name and which particles (or pairs) touch its
@@ -92,6 +108,8 @@ class Simulation {
   std::unique_ptr<NeckModel> necks_;
   bool track_orientation_ = false;
   TimeStepEstimate estimate_;
+  InertiaScaling scaling_;
+  bool ruptures_held_ = false;
   double dt_s_ = 0.0;
   double max_step_m_ = 0.0;  // largest resolvable displacement per step
   bool dt_automatic_ = false;

@@ -13,10 +13,21 @@
 // counts as a spring. The automatic step is the smaller of 0.3 / w_max
 // (about 1 % phase error) and half the stability limit.
 #include <string>
+#include <vector>
 
 #include "sootfit/dem/simulation_spec.hpp"
 
 namespace sootfit::dem {
+
+// One spring-dashpot mode, with its inverse effective mass (1/kg) split into
+// the share of the translation and of the rotation, so that the limit can be
+// taken again for other masses (inertia_scale_for).
+struct StepMode {
+  double k = 0.0;
+  double gamma = 0.0;
+  double inv_translation_1_kg = 0.0;
+  double inv_rotation_1_kg = 0.0;
+};
 
 struct TimeStepEstimate {
   double omega_max_rad_s = 0.0;      // fastest spring
@@ -31,7 +42,23 @@ struct TimeStepEstimate {
   // number (a stiffness or damping so large, for the particle mass, that it
   // overflows), e.g. "contact normal spring"; empty when every one is finite.
   std::string non_finite_source;
+  std::vector<StepMode> modes;       // every mode counted
 };
+
+// Factors on every particle's mass and moment of inertia (and on the bodies'
+// masses), as the quasi-static relaxation uses them (fire_relaxation.hpp).
+struct InertiaScale {
+  double mass = 1.0;
+  double inertia = 1.0;
+};
+
+// The stability limit with the masses and moments of inertia so scaled.
+double stability_limit_s(const TimeStepEstimate& estimate, const InertiaScale& scale);
+
+// The smallest factors (>= 1, to within 1 %) with which dt_s is within the
+// stability limit: translation and rotation each as light as their own modes
+// allow, then both raised by one factor for the modes that mix them.
+InertiaScale inertia_scale_for(const TimeStepEstimate& estimate, double dt_s);
 
 inline constexpr double kAccuracyOmegaDt = 0.3;
 inline constexpr double kRecommendedFractionOfLimit = 0.5;
