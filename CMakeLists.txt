@@ -38,8 +38,19 @@ if(NOT LIBZIP_FOUND)
     "(or run tools/setup.sh, which installs every dependency).")
 endif()
 
-# sqrt without errno handling: same results, fewer branches in the force loops.
-add_compile_options(-fno-math-errno)
+# sqrt without errno handling, and no floating-point traps assumed (the
+# flags that record exceptions are never read): the same results, and loops
+# with a division or sqrt under a condition can be vectorised (the neck forces).
+add_compile_options(-fno-math-errno -fno-trapping-math)
+
+# The build machine's vector width (-march=native): off by default so that a
+# build runs on any x86-64. -ffp-contract=off keeps multiplications and
+# additions separate (no fused multiply-add), so that a native build gives
+# bitwise the results of a portable one.
+option(SOOTFIT_NATIVE "Build for this machine's instruction set (-march=native)" OFF)
+if(SOOTFIT_NATIVE)
+  add_compile_options(-march=native -ffp-contract=off)
+endif()
 
 # AddressSanitizer + UndefinedBehaviorSanitizer on every target (tools/sanitize.sh).
 option(SOOTFIT_SANITIZE "Build with -fsanitize=address,undefined" OFF)

@@ -1,13 +1,65 @@
+#include <cmath>
+
 #include "sootfit/dem/neck_models.hpp"
 
 namespace sootfit::dem {
+
+namespace {
+
+// A vector of plain doubles for the compute loop: the compiler keeps its
+// components in registers (Eigen's temporaries go through memory there,
+// which stops the loop from vectorising).
+struct V3 {
+  double x, y, z;
+};
+inline V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+inline double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+// Raw views of a Vec3Array's columns for the compute loop.
+struct Columns {
+  double* x;
+  double* y;
+  double* z;
+  V3 at(std::size_t k) const { return {x[k], y[k], z[k]}; }
+  void put(std::size_t k, V3 v) const {
+    x[k] = v.x;
+    y[k] = v.y;
+    z[k] = v.z;
+  }
+};
+Columns columns(Vec3Array& a) { return {a.x.data(), a.y.data(), a.z.data()}; }
+
+// A history spring turned into the plane normal to n with its length kept
+// (detail::vector_spring of contact_law.hpp), written without branches so
+// that the force loop vectorises: when it is not turned, xi - 0 n times 1.
+inline V3 turned_into_plane(V3 xi, V3 n) {
+  const double len2 = dot(xi, xi);
+  const double along = dot(xi, n);
+  const double proj2 = len2 - along * along;  // |xi - (xi.n) n|^2
+  const bool turn = proj2 > 0.0;
+  const double scale = std::sqrt(len2 / proj2);  // not a number when !turn, and then unused
+  return (turn ? scale : 1.0) * (xi - (turn ? along : 0.0) * n);
+}
+
+}  // namespace
 
 BondedContactNecks::BondedContactNecks(const ContactParams& params, std::vector<Neck> necks,
                                        const ParticleState& state, double radius_m, NeckRestLength rest)
     : NeckModel(std::move(necks), state, radius_m, rest),
       params_(params),
       radius_(radius_m),
-      history_(necks_.size()) {}
+      xi_t_(necks_.size()),
+      xi_r_(necks_.size()),
+      xi_o_(necks_.size(), 0.0) {
+  for (const Neck& n : necks_) {
+    i_.push_back(n.i);
+    j_.push_back(n.j);
+  }
+  for (Vec3Array* a : {&d_, &dv_, &w_sum_, &w_diff_, &force_i_, &torque_i_, &torque_j_}) a->resize(necks_.size());
+}
 
 void BondedContactNecks::add_forces(ParticleState& state, double hist_dt) {
   with_modes(params_, [&]<class M>() {
@@ -18,26 +70,93 @@ void BondedContactNecks::add_forces(ParticleState& state, double hist_dt) {
 
 template <class M, bool kTrackEnergy>
 void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
-  for (std::size_t k = 0; k < necks_.size(); ++k) {
-    const int i = necks_[k].i;
-    const int j = necks_[k].j;
-    const Vec3 d = s.x[i] - s.x[j];
-    const double dist = d.norm();
-    ContactPoint c = sphere_pair_contact(d, dist, radius_, s.v[i], s.v[j], s.w[i], s.w[j]);
-    c.overlap = rest_m_[k] - dist;  // the normal spring about the rest length; the levers keep the geometry
-    const ContactForce cf = contact_force<M, false>(params_, c, history_[k], hist_dt);
-    s.f[i] += cf.force_i;
-    s.f[j] -= cf.force_i;
-    s.tau[i] += cf.torque_i;
-    s.tau[j] += cf.torque_j;
-    if constexpr (kTrackEnergy) energy_[k] = energy_J(k, dist, false);
+  gather(s);
+  compute<M, kTrackEnergy>(hist_dt);
+  scatter(s);
+}
+
+void BondedContactNecks::gather(const ParticleState& s) {
+  for (std::size_t k = 0; k < i_.size(); ++k) {
+    const int i = i_[k];
+    const int j = j_[k];
+    d_.set(k, s.x[i] - s.x[j]);
+    dv_.set(k, s.v[i] - s.v[j]);
+    w_sum_.set(k, s.w[i] + s.w[j]);
+    w_diff_.set(k, s.w[i] - s.w[j]);
+  }
+}
+
+// contact_force<M, false> of contact_law.hpp for the geometry of
+// sphere_pair_contact, with the normal spring about the rest length, in a
+// form that saves work (tests/dem/test_neck_kernel.cpp holds it to that
+// law): one normalisation of d, n x (w_i + w_j) and n x (w_i - w_j) instead
+// of n x w for each body, v_c.n taken as (v_i - v_j).n (n x w is normal to
+// n), and both levers R' = R - overlap/2 = |d|/2.
+template <class M, bool kTrackEnergy>
+void BondedContactNecks::compute(double hist_dt) {
+  const ContactParams& p = params_;
+  const double R = radius_;
+  const Columns d_k = columns(d_), dv_k = columns(dv_), w_sum_k = columns(w_sum_), w_diff_k = columns(w_diff_);
+  const Columns xi_t_k = columns(xi_t_), xi_r_k = columns(xi_r_);
+  const Columns f_k = columns(force_i_), t_i_k = columns(torque_i_), t_j_k = columns(torque_j_);
+  double* xi_o_k = xi_o_.data();
+  const double* rest_k = rest_m_.data();
+  const std::size_t n_necks = i_.size();
+#pragma GCC ivdep
+  for (std::size_t k = 0; k < n_necks; ++k) {
+    const V3 d = d_k.at(k);
+    const double dist = std::sqrt(dot(d, d));
+    const V3 n = (1.0 / dist) * d;
+    const double lever = 0.5 * dist;
+    const V3 dv = dv_k.at(k);
+    const double dv_n = dot(dv, n);  // -v_n
+    V3 f = (p.k_n * (rest_k[k] - dist) - p.gamma_n * dv_n) * n;
+    V3 t_both{0.0, 0.0, 0.0};  // torque on i and on j
+    V3 t_pair{0.0, 0.0, 0.0};  // torque on i, its negative on j
+    if constexpr (M::sliding) {
+      const V3 v_t = dv - dv_n * n + lever * cross(n, w_sum_k.at(k));
+      const V3 xi_t = turned_into_plane(xi_t_k.at(k), n) + hist_dt * v_t;
+      xi_t_k.put(k, xi_t);
+      const V3 f_t = (-p.sliding.k) * xi_t - p.sliding.gamma * v_t;
+      f = f + f_t;
+      t_both = (-lever) * cross(n, f_t);
+    }
+    if constexpr (M::rolling) {
+      const V3 v_r = (-lever) * cross(n, w_diff_k.at(k));
+      const V3 xi_r = turned_into_plane(xi_r_k.at(k), n) + hist_dt * v_r;
+      xi_r_k.put(k, xi_r);
+      const V3 f_r = (-p.rolling.k) * xi_r - p.rolling.gamma * v_r;
+      t_pair = lever * cross(n, f_r);
+    }
+    if constexpr (M::torsion) {
+      const double v_o = R * dot(w_diff_k.at(k), n);
+      xi_o_k[k] += v_o * hist_dt;
+      const double f_o = -p.torsion.k * xi_o_k[k] - p.torsion.gamma * v_o;
+      t_pair = t_pair + (R * f_o) * n;
+    }
+    f_k.put(k, f);
+    t_i_k.put(k, t_both + t_pair);
+    t_j_k.put(k, t_both - t_pair);
+  }
+  if constexpr (kTrackEnergy) {
+    for (std::size_t k = 0; k < n_necks; ++k) energy_[k] = energy_J(k, d_.get(k).norm(), false);
+  }
+}
+
+void BondedContactNecks::scatter(ParticleState& s) const {
+  for (std::size_t k = 0; k < i_.size(); ++k) {
+    const Vec3 f = force_i_.get(k);
+    s.f[i_[k]] += f;
+    s.f[j_[k]] -= f;
+    s.tau[i_[k]] += torque_i_.get(k);
+    s.tau[j_[k]] += torque_j_.get(k);
   }
 }
 
 double BondedContactNecks::energy_J(std::size_t k, double dist_m, bool with_compression) const {
   const double xi_n = dist_m - rest_m_[k];
   const double normal = with_compression || xi_n > 0.0 ? 0.5 * params_.k_n * xi_n * xi_n : 0.0;
-  return normal + history_energy(params_, history_[k]);
+  return normal + history_energy(params_, history(k));
 }
 
 double BondedContactNecks::neck_energy_J(std::size_t k, const ParticleState& s) const {
@@ -53,7 +172,13 @@ double BondedContactNecks::potential_energy(const ParticleState& s) const {
 }
 
 void BondedContactNecks::erase_model_data(std::size_t k) {
-  history_.erase(history_.begin() + static_cast<std::ptrdiff_t>(k));
+  const auto at = static_cast<std::ptrdiff_t>(k);
+  i_.erase(i_.begin() + at);
+  j_.erase(j_.begin() + at);
+  xi_t_.erase(k);
+  xi_r_.erase(k);
+  xi_o_.erase(xi_o_.begin() + at);
+  for (Vec3Array* a : {&d_, &dv_, &w_sum_, &w_diff_, &force_i_, &torque_i_, &torque_j_}) a->resize(i_.size());
 }
 
 }  // namespace sootfit::dem

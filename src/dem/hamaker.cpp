@@ -48,6 +48,22 @@ double raw_potential(const HamakerLaw& law, double R, double h) {
 
 }  // namespace
 
+HamakerForce::HamakerForce(const HamakerLaw& law, double radius_m)
+    : law_(law),
+      radius_(radius_m),
+      saturated_(law.unsaturated_attraction(radius_m, law.h0_m)),
+      plane_(law.geometry == HamakerGeometry::SpherePlane),
+      plane_factor_((2.0 * law.A_J / 3.0) * radius_m * radius_m * radius_m) {
+  const double R1 = radius_m;
+  const double R2 = law.partner_radius_m > 0.0 ? law.partner_radius_m : radius_m;
+  sum2_ = (R1 + R2) * (R1 + R2);
+  diff2_ = (R1 - R2) * (R1 - R2);
+  p_ = 2.0 * R1 * R2;
+  minus_a_over_3_ = -law.A_J / 3.0;
+  saturated_dist2_ = (R1 + R2 + law.h0_m) * (R1 + R2 + law.h0_m);
+  cutoff_dist2_ = (R1 + R2 + law.cutoff_gap_m) * (R1 + R2 + law.cutoff_gap_m);
+}
+
 double HamakerLaw::unsaturated_attraction(double R, double h) const { return raw_attraction(*this, R, h); }
 
 double HamakerLaw::attraction(double R, double h) const {

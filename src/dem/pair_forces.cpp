@@ -1,7 +1,6 @@
 #include "sootfit/dem/pair_forces.hpp"
 
 #include <algorithm>
-
 #include <cmath>
 
 namespace sootfit::dem {
@@ -28,15 +27,18 @@ void PairForces::add_forces(ParticleState& state, double hist_dt) {
   });
 }
 
+// The centre distance is taken only for a frictional contact: the Hamaker
+// force comes from |d|^2 (HamakerForce::over_distance).
 template <bool kContact, class M, bool kHamaker>
 void PairForces::loop(ParticleState& s, double hist_dt) {
   const double R = radius_;
   const double cut = pairs_->cutoff();
   const double cut2 = cut * cut;
+  const double touch2 = 4.0 * R * R;
   for (PairEntry& e : pairs_->entries()) {
     const Vec3 d = s.x[e.i] - s.x[e.j];
     const double r2 = d.squaredNorm();
-    const bool touching = r2 < 4.0 * R * R;
+    const bool touching = r2 < touch2;
     if constexpr (kContact) {
       if (!touching && e.history_active) {
         e.history.reset();
@@ -44,10 +46,10 @@ void PairForces::loop(ParticleState& s, double hist_dt) {
       }
     }
     if (r2 >= cut2) continue;
-    const double dist = std::sqrt(r2);
     Vec3 f_i = Vec3::Zero();
     if constexpr (kContact) {
       if (touching && !e.bonded) {
+        const double dist = std::sqrt(r2);
         const ContactPoint c = sphere_pair_contact(d, dist, R, s.v[e.i], s.v[e.j], s.w[e.i], s.w[e.j]);
         const ContactForce cf = contact_force<M, true>(*contact_, c, e.history, hist_dt);
         e.history_active = true;
@@ -56,9 +58,7 @@ void PairForces::loop(ParticleState& s, double hist_dt) {
         s.tau[e.j] += cf.torque_j;
       }
     }
-    if constexpr (kHamaker) {
-      f_i -= ((*hamaker_)(dist - 2.0 * R) / dist) * d;
-    }
+    if constexpr (kHamaker) f_i -= hamaker_->over_distance(r2) * d;
     s.f[e.i] += f_i;
     s.f[e.j] -= f_i;
   }

@@ -18,6 +18,18 @@ constexpr double kMaxStepFraction = 0.1;
 // within the step it breaks was not resolved by the time step.
 constexpr double kMaxRuptureOvershoot = 10.0;
 
+// The components of a Vec3 array one after the other (x0, y0, z0, x1, ...),
+// for the integrator's loops, which the compiler vectorises in this form.
+double* components(std::vector<Vec3>& a) { return a.data()->data(); }
+const double* components(const std::vector<Vec3>& a) { return a.data()->data(); }
+
+// a += scale * b, component by component (the same operations as on each Vec3).
+void add_scaled(std::vector<Vec3>& a, double scale, const std::vector<Vec3>& b) {
+  double* __restrict pa = components(a);
+  const double* __restrict pb = components(b);
+  for (std::size_t k = 0; k < 3 * a.size(); ++k) pa[k] += scale * pb[k];
+}
+
 std::string seconds(double s) {
   std::ostringstream o;
   o.precision(3);
@@ -114,13 +126,13 @@ void Simulation::step() {
   const double half_over_i = 0.5 * dt / inertia_;
   double max_speed2 = 0.0;
   double max_spin2 = 0.0;
+  add_scaled(state_.v, half_over_m, state_.f);
+  add_scaled(state_.w, half_over_i, state_.tau);
   for (std::size_t i = 0; i < state_.size(); ++i) {
-    state_.v[i] += half_over_m * state_.f[i];
-    state_.w[i] += half_over_i * state_.tau[i];
     max_speed2 = std::max(max_speed2, state_.v[i].squaredNorm());
     max_spin2 = std::max(max_spin2, state_.w[i].squaredNorm());
-    state_.x[i] += dt * state_.v[i];
   }
+  add_scaled(state_.x, dt, state_.v);
   check_stability(max_speed2, max_spin2);
   for (const auto& it : interactions_) {
     it->kick(0.5 * dt);
@@ -136,10 +148,8 @@ void Simulation::step() {
     }
   }
   compute_forces(dt);
-  for (std::size_t i = 0; i < state_.size(); ++i) {
-    state_.v[i] += half_over_m * state_.f[i];
-    state_.w[i] += half_over_i * state_.tau[i];
-  }
+  add_scaled(state_.v, half_over_m, state_.f);
+  add_scaled(state_.w, half_over_i, state_.tau);
   for (const auto& it : interactions_) it->kick(0.5 * dt);
   time_s_ += dt;
   ++steps_;

@@ -1,5 +1,7 @@
 #include "sootfit/dem/substrate.hpp"
 
+#include <algorithm>
+
 namespace sootfit::dem {
 
 SubstrateForces::SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m)
@@ -24,8 +26,14 @@ template <bool kContact, class M, bool kHamaker>
 void SubstrateForces::loop(ParticleState& s, double hist_dt) {
   const Vec3 n = Vec3::UnitZ();
   const Vec3 still = Vec3::Zero();
+  // At a gap of reach_m or more a particle feels nothing of the substrate.
+  const double reach_m = kHamaker ? std::max(params_.hamaker->cutoff_gap_m, 0.0) : 0.0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double gap = s.x[i].z() - params_.z_m - radius_;
+    if (gap >= reach_m) {
+      if constexpr (kContact) contacts_.release(i);
+      continue;
+    }
     Vec3 f = Vec3::Zero();
     if constexpr (kContact) f = contacts_.force<M>(i, *params_.contact, {n, gap, still}, radius_, s, hist_dt);
     if constexpr (kHamaker) f.z() -= (*hamaker_)(gap);

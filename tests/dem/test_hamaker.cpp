@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <vector>
 
 #include "reference_sets.hpp"
@@ -114,4 +115,45 @@ TEST(Hamaker, SaturationBelowH0AndCutOff) {
   EXPECT_EQ(law.attraction(kR, law.cutoff_gap_m), 0.0);
   EXPECT_EQ(law.attraction(kR, 2.0 * law.cutoff_gap_m), 0.0);
   EXPECT_EQ(law.potential(kR, law.cutoff_gap_m), 0.0);
+}
+
+// Issue 18: the pair loop takes the sphere-sphere force from the squared
+// centre distance D^2 (HamakerForce::over_distance, no sqrt and one
+// division). Expected: F(h)/D of the full formula (sphere_sphere_attraction)
+// within 1e-12 relative (required: 1e-6) at 20 001 gaps from h0 to the
+// cut-off, both ends included and the gaps packed towards them; the
+// saturated force / D below h0 and exactly zero at and beyond the cut-off.
+// Equal spheres (set A, and h0 = 0.1 nm) and spheres of 14 and 40 nm.
+TEST(Hamaker, ForceOverDistanceMatchesTheFullFormula) {
+  struct Case {
+    dem::HamakerLaw law;
+    double R1_m;
+  };
+  dem::HamakerLaw small_h0 = test::set_a_hamaker();
+  small_h0.h0_m = 0.1e-9;
+  dem::HamakerLaw unequal = test::set_a_hamaker();
+  unequal.partner_radius_m = 40e-9;
+  for (const Case& c : {Case{test::set_a_hamaker(), kR}, Case{small_h0, kR}, Case{unequal, kR}}) {
+    const dem::HamakerForce force(c.law, c.R1_m);
+    const double R2 = c.law.partner_radius_m > 0.0 ? c.law.partner_radius_m : c.R1_m;
+    const double S = c.R1_m + R2;
+    const double h0 = c.law.h0_m, cut = c.law.cutoff_gap_m;
+    double worst = 0.0;
+    const int n = 20000;
+    for (int k = 0; k <= n; ++k) {
+      const double t = 0.5 - 0.5 * std::cos(std::numbers::pi * k / n);  // dense near both ends
+      const double h = k == n ? cut * (1.0 - 1e-15) : h0 + (cut - h0) * t;
+      const double D = S + h;
+      const double want = dem::sphere_sphere_attraction(c.law.A_J, c.R1_m, R2, h) / D;
+      worst = std::max(worst, std::abs(force.over_distance(D * D) / want - 1.0));
+    }
+    std::printf("[ measured ] largest relative difference F/D, h0 = %g m, R2 = %g m: %.2e\n", h0, R2, worst);
+    EXPECT_LE(worst, 1e-12);
+    const double saturated = dem::sphere_sphere_attraction(c.law.A_J, c.R1_m, R2, h0);
+    for (double h : {0.5 * h0, 0.0, -0.3e-9}) {
+      EXPECT_NEAR(force.over_distance((S + h) * (S + h)) * (S + h) / saturated, 1.0, 1e-14) << h;
+    }
+    EXPECT_EQ(force.over_distance((S + cut) * (S + cut)), 0.0);
+    EXPECT_EQ(force.over_distance((S + 2 * cut) * (S + 2 * cut)), 0.0);
+  }
 }

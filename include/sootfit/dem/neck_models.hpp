@@ -3,6 +3,7 @@
 #include <array>
 
 #include "sootfit/dem/necks.hpp"
+#include "sootfit/dem/vec3_array.hpp"
 
 namespace sootfit::dem {
 
@@ -21,10 +22,21 @@ class BondedContactNecks final : public NeckModel {
   bool needs_orientation() const override { return false; }
   std::string name() const override { return "bonded_contact"; }
   std::unique_ptr<NeckModel> clone() const override { return std::make_unique<BondedContactNecks>(*this); }
+  // The history springs of neck k.
+  ContactHistory history(std::size_t k) const { return {xi_t_.get(k), xi_r_.get(k), xi_o_[k]}; }
 
  private:
+  // The force loop runs in three passes over the necks, all in neck order:
+  // gather (the pair's relative motion into the arrays below), compute (the
+  // contact law on those arrays only, a loop the compiler vectorises) and
+  // scatter (the forces onto the particles, in the order the contact law
+  // adds them, so that each particle's sum is formed as before).
   template <class M, bool kTrackEnergy>
   void add_forces_impl(ParticleState& state, double hist_dt);
+  void gather(const ParticleState& state);
+  template <class M, bool kTrackEnergy>
+  void compute(double hist_dt);
+  void scatter(ParticleState& state) const;
   void erase_model_data(std::size_t k) override;
   // Energy of neck k at separation dist_m; the normal spring counts in
   // compression only when with_compression (E_neck leaves it out).
@@ -32,7 +44,13 @@ class BondedContactNecks final : public NeckModel {
 
   ContactParams params_;
   double radius_;
-  std::vector<ContactHistory> history_;
+  // Per neck, structure of arrays: the ends, the history springs.
+  std::vector<int> i_, j_;
+  Vec3Array xi_t_, xi_r_;  // sliding and rolling springs, m
+  std::vector<double> xi_o_;  // torsion spring, m
+  // Per neck, scratch of one evaluation: x_i - x_j, v_i - v_j, w_i + w_j,
+  // w_i - w_j (gathered), the force on i and the torques on i and j.
+  Vec3Array d_, dv_, w_sum_, w_diff_, force_i_, torque_i_, torque_j_;
 };
 
 // The seed's model: five material points per particle (the contact point and
