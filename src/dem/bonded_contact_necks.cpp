@@ -102,7 +102,9 @@ void BondedContactNecks::compute(double hist_dt) {
   double* xi_o_k = xi_o_.data();
   const double* rest_k = rest_m_.data();
   const std::size_t n_necks = i_.size();
-#pragma GCC ivdep
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC ivdep  // the arrays do not overlap: no run-time alias checks needed to vectorise
+#endif
   for (std::size_t k = 0; k < n_necks; ++k) {
     const V3 d = d_k.at(k);
     const double dist = std::sqrt(dot(d, d));
