@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include "sootfit/fit/optimizers.hpp"
 
@@ -35,13 +36,27 @@ class Bridge {
     return u;
   }
 
+  // The residuals at x. An ensemble's are whitened with the covariance of the
+  // iteration's linearisation point (Sigma held fixed within an iteration).
   const Eigen::VectorXd& residuals(const Eigen::VectorXd& x) {
     if (!(has_r_ && x == r_at_)) {
-      r_ = objective_.evaluate(full(x)).residuals;
+      const Evaluation e = objective_.evaluate(full(x));
+      r_ = centre_ ? objective_.whiten(e, &*centre_).residuals : e.residuals;
       r_at_ = x;
       has_r_ = true;
+      last_ = e;
     }
     return r_;
+  }
+  // A new iteration at x: an ensemble's covariance is taken at x from now on.
+  void linearise(const Eigen::VectorXd& x) {
+    if (!objective_.ensemble()) return;
+    if (!(has_r_ && x == r_at_)) residuals(x);
+    if (!(centre_ && centre_->scaled == full(x))) {
+      centre_ = last_;
+      r_ = last_.residuals;
+      has_j_ = false;
+    }
   }
   const Eigen::MatrixXd& jacobian(const Eigen::VectorXd& x) {
     if (!(has_j_ && x == j_at_)) {
@@ -66,6 +81,8 @@ class Bridge {
   Eigen::VectorXd r_at_, j_at_, r_;
   Eigen::MatrixXd j_;
   bool has_r_ = false, has_j_ = false;
+  Evaluation last_;                  // the evaluation behind r_
+  std::optional<Evaluation> centre_;  // an ensemble's linearisation point
 };
 
 class CurveCost final : public ceres::CostFunction {
@@ -80,6 +97,7 @@ class CurveCost final : public ceres::CostFunction {
     const Eigen::VectorXd u = Eigen::Map<const Eigen::VectorXd>(parameters[0], n);
     const Eigen::Index offset = static_cast<Eigen::Index>(bridge_.objective().curve_offset(curve_));
     const Eigen::Index m = num_residuals();
+    if (jacobians && jacobians[0]) bridge_.linearise(u);
     Eigen::Map<Eigen::VectorXd>(residuals, m) = bridge_.residuals(u).segment(offset, m);
     if (jacobians && jacobians[0]) {
       using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

@@ -40,10 +40,14 @@ constexpr double kRankTolerance = 1e-7;
 }  // namespace
 
 CovarianceResult covariance_at(Objective& objective, const Eigen::VectorXd& u, double step) {
-  const Eigen::Index n = u.size();
   const Eigen::VectorXd r = objective.evaluate(u).residuals;
   const Eigen::MatrixXd J = objective.jacobian(u, step);
-  const std::vector<std::string> names = objective.model().parameters().names();
+  return covariance_of(u, r, J, objective.model().parameters().names());
+}
+
+CovarianceResult covariance_of(const Eigen::VectorXd& u, const Eigen::VectorXd& r, const Eigen::MatrixXd& J,
+                               const std::vector<std::string>& names) {
+  const Eigen::Index n = u.size();
   CovarianceResult out;
   out.scaled = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
   out.identifiable.assign(static_cast<std::size_t>(n), true);

@@ -27,13 +27,21 @@ struct FeatureRule {
 // 1e-10 s, which is also 0.025-2 nm of travel at the scenes' tip speeds
 // (0.25-20 m/s), the order of the 1 nm floor of the distance. The impulse
 // floor is those curves' noise level, 1e-11 N, over that time: 1e-21 N s.
-// A rupture count is known to one rupture.
+// A rupture count is known to one rupture; a rupture density to one rupture
+// per micrometre of retraction (the measured and simulated retractions are
+// about 1 um long), on a time axis to one per 1e-8 s (100 per microsecond).
+// The drop quantiles and the largest drop have the scales of the mean drop.
 const std::vector<FeatureRule>& name_table() {
   static const std::vector<FeatureRule> table = {
       {"max_compression_force_N", "max_compression_force_N", 0.05, 2.0, 0.0, 0.0},
       {"max_pull_force_N", "max_pull_force_N", 0.05, 2.0, 0.0, 0.0},
       {"rupture_count", "rupture_count", 0.0, 0.0, 1.0, 1.0},
       {"mean_rupture_drop_N", "mean_rupture_drop_N", 0.1, 2.0, 0.0, 0.0},
+      {"rupture_drop_q10_N", "rupture_drop_q10_N", 0.1, 2.0, 0.0, 0.0},
+      {"rupture_drop_q50_N", "rupture_drop_q50_N", 0.1, 2.0, 0.0, 0.0},
+      {"rupture_drop_q90_N", "rupture_drop_q90_N", 0.1, 2.0, 0.0, 0.0},
+      {"max_rupture_drop_N", "max_rupture_drop_N", 0.1, 2.0, 0.0, 0.0},
+      {"ruptures_per_um", "ruptures_per_us", 0.1, 0.0, 1.0, 100.0},
       {"work_of_detachment_J", "impulse_of_detachment_N_s", 0.1, 0.0, 1e-21, 1e-21},
       {"detachment_distance_m", "detachment_duration_s", 0.05, 0.0, 1e-9, 1e-10}};
   return table;
@@ -59,6 +67,15 @@ double pull_integral(const std::vector<double>& x, const std::vector<double>& f)
 }
 
 }  // namespace
+
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double at = q * static_cast<double>(values.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(at));
+  const std::size_t j = std::min(i + 1, values.size() - 1);
+  return values[i] + (at - static_cast<double>(i)) * (values[j] - values[i]);
+}
 
 const std::vector<std::string>& feature_names(AxisMapping axis) {
   static const std::vector<std::string> displacement = names_on(AxisMapping::Displacement);
@@ -107,11 +124,22 @@ std::map<std::string, double> curve_features(const std::vector<double>& x, const
 
   // A rupture is the full rise from its pulling minimum to the next top.
   const FeatureMarks marks = feature_marks(f, threshold);
+  std::vector<double> drops;
   double drop_sum = 0.0;
-  for (const FeatureMarks::Rupture& r : marks.ruptures) drop_sum += f[r.top] - f[r.low];
+  for (const FeatureMarks::Rupture& r : marks.ruptures) {
+    drops.push_back(f[r.top] - f[r.low]);
+    drop_sum += drops.back();
+  }
   const int ruptures = static_cast<int>(marks.ruptures.size());
   out["rupture_count"] = ruptures;
   out["mean_rupture_drop_N"] = ruptures ? drop_sum / ruptures : 0.0;
+  out["rupture_drop_q10_N"] = quantile(drops, 0.1);
+  out["rupture_drop_q50_N"] = quantile(drops, 0.5);
+  out["rupture_drop_q90_N"] = quantile(drops, 0.9);
+  out["max_rupture_drop_N"] = drops.empty() ? 0.0 : *std::max_element(drops.begin(), drops.end());
+  // Per micrometre of the curve's axis span (per microsecond on a time axis).
+  const double span = n > 1 ? std::abs(x.back() - x.front()) : 0.0;
+  out[feature_name_on(mapping, "ruptures_per_um")] = span > 0.0 ? ruptures / (span / 1e-6) : 0.0;
 
   // One computation on either axis; the names say what it holds there.
   out[feature_name_on(mapping, "work_of_detachment_J")] = pull_integral(x, f);

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fnmatch.h>
 #include <sstream>
 
 #include "sootfit/core/message_text.hpp"
 #include "sootfit/core/number_text.hpp"
+#include "sootfit/fit/ensemble.hpp"
 #include "sootfit/fit/features.hpp"
 #include "sootfit/fit/parameter_hints.hpp"
 
@@ -25,19 +27,18 @@ const std::vector<std::string>& nlopt_method_names() {
   return names;
 }
 
-namespace {
-
 std::string resolve(const std::string& base_file, const std::string& relative) {
   return (std::filesystem::path(base_file).parent_path() / relative).lexically_normal().string();
 }
 
-// A file named at `key`: one that is there and is not a folder.
 void check_input_file(const JsonObject& where, const std::string& key, const std::string& file,
                       const std::string& what) {
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec)) throw where.error(key, truncate_for_message(file) + " is a directory; expected a " + what);
   if (!std::filesystem::exists(file, ec)) throw where.error(key, "no such " + what + ": " + truncate_for_message(file));
 }
+
+namespace {
 
 // The keys of a curve that names an instrument file (README "Instrument files").
 void read_instrument_keys(const JsonObject& c, CurveSpec& s) {
@@ -59,11 +60,49 @@ std::vector<std::size_t> instrument_curve_indices(const JsonObject& c, const Cur
   return all;
 }
 
-// One curve entry: one CurveSpec, or one per curve of an instrument file.
+// The files a `files` pattern names: `*` and `?` in the file name (not in
+// the folders), sorted by name; none is an error.
+std::vector<std::string> glob_files(const JsonObject& c, const std::string& pattern) {
+  const std::filesystem::path path(pattern);
+  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec)) throw c.error("files", "no such folder: " + truncate_for_message(folder.string()));
+  std::vector<std::string> out;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file(ec) && ::fnmatch(path.filename().c_str(), entry.path().filename().c_str(), FNM_PERIOD) == 0)
+      out.push_back((folder / entry.path().filename()).lexically_normal().string());
+  }
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw c.error("files", "the pattern " + truncate_for_message(pattern) + " matches no file");
+  return out;
+}
+
+std::vector<CurveSpec> read_curve_file(const JsonObject& c, const std::string& file, std::size_t index,
+                                       ParameterSet& params);
+
+// One curve entry: one CurveSpec per file (`file`, or every file of the
+// `files` pattern: population mode), and one per curve of an instrument file.
 std::vector<CurveSpec> read_curve(const JsonObject& c, const FitConfig& config, std::size_t index, ParameterSet& params) {
+  if (c.has("files") && c.has("file")) throw c.error("files", "give either \"file\" or \"files\" (a pattern), not both");
+  std::vector<std::string> files;
+  if (c.has("files")) {
+    files = glob_files(c, resolve(config.path, c.string("files")));
+  } else {
+    files = {resolve(config.path, c.string("file"))};
+    check_input_file(c, "file", files.front(), "curve file");
+  }
+  std::vector<CurveSpec> out;
+  for (const std::string& file : files) {
+    for (CurveSpec& spec : read_curve_file(c, file, index + out.size(), params)) out.push_back(std::move(spec));
+  }
+  return out;
+}
+
+// The curves of one file.
+std::vector<CurveSpec> read_curve_file(const JsonObject& c, const std::string& file, std::size_t index,
+                                       ParameterSet& params) {
   CurveSpec s;
-  s.file = resolve(config.path, c.string("file"));
-  check_input_file(c, "file", s.file, "curve file");
+  s.file = file;
   if (io::is_instrument_file(s.file)) read_instrument_keys(c, s);
   const std::vector<std::size_t> indices = s.instrument ? instrument_curve_indices(c, s) : std::vector<std::size_t>{0};
   s.axis_column = c.string_or("axis_column", "");
@@ -310,6 +349,7 @@ FitConfig read_fit_config(const std::string& path) {
   if (config.parameters.size() == 0) throw root.error("parameters", "no parameter to fit");
 
   config.residual = read_residual(root.object("residual"), config.curves);
+  if (const auto ensemble = root.optional_object("ensemble")) config.ensemble = read_ensemble(*ensemble, source, config);
 
   const JsonObject opt = root.object("optimizer");
   const json& stages = opt.value("pipeline");

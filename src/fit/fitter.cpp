@@ -4,8 +4,11 @@
 #include <filesystem>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
+#include "sootfit/core/errors.hpp"
 #include "sootfit/core/resource_limits.hpp"
+#include "sootfit/fit/ensemble_result.hpp"
 #include "sootfit/fit/forward_model.hpp"
 #include "sootfit/fit/goodness_of_fit.hpp"
 #include "sootfit/fit/optimizers.hpp"
@@ -102,14 +105,70 @@ void fill_parameters(FitResult& out, const ParameterSet& set, const Eigen::Vecto
 
 // The scene of curve k at theta, ready to be written elsewhere: the
 // aggregate file made absolute (scene paths are relative to the scene file).
-nlohmann::json best_scene(const FitConfig& config, std::size_t k, const Eigen::VectorXd& theta) {
-  nlohmann::json document = curve_scene_document(config, k, theta).document;
+nlohmann::json best_scene(const ForwardModel& model, std::size_t k, const Eigen::VectorXd& theta) {
+  const FitConfig& config = model.config();
+  CurveSceneDocument scene = curve_scene_document(config, k, theta);
+  if (model.members() > 0) apply_member(scene.document, scene.set_keys, model.member(0), config.path);
+  nlohmann::json& document = scene.document;
   if (document.contains("aggregate") && document["aggregate"].contains("file") && document["aggregate"]["file"].is_string()) {
     const std::filesystem::path file = document["aggregate"]["file"].get<std::string>();
     const std::filesystem::path folder = std::filesystem::path(config.scene_path).parent_path();
     document["aggregate"]["file"] = std::filesystem::absolute(folder / file).lexically_normal().string();
   }
   return document;
+}
+
+// The start point of an ensemble fit must run at least min_members members.
+void check_ensemble_start(const Objective& objective, const Evaluation& start) {
+  if (!objective.ensemble() || !start.failed) return;
+  const ForwardModel& model = objective.model();
+  std::string names;
+  std::size_t unstable = 0;
+  for (std::size_t m = 0; m < start.member_failed.size(); ++m) {
+    if (!start.member_failed[m]) continue;
+    names += (names.empty() ? "" : ", ") + model.member(m).name;
+    ++unstable;
+  }
+  throw InstabilityError("ensemble: " + std::to_string(unstable) + " of " + std::to_string(model.members()) +
+                         " members became unstable at the start values (" + names + "); the " +
+                         std::to_string(model.members() - unstable) + " left are fewer than ensemble.min_members = " +
+                         std::to_string(model.min_members()) + ": fix the scene (time step, stiffnesses) or lower min_members");
+}
+
+// The member-count table: each parameter's Wald interval from the first half
+// of the members (M) and from all (2M), on the covariance runs already made.
+void fill_member_count(FitResult& out, const Objective& objective, const Eigen::VectorXd& u, double step,
+                       const FitConfig& config) {
+  const std::size_t all = objective.model().members();
+  if (all < 4) return;
+  const std::size_t half = all / 2;
+  std::vector<bool> first_half(all, false);
+  for (std::size_t m = 0; m < half; ++m) first_half[m] = true;
+  Eigen::VectorXd r;
+  const Eigen::MatrixXd J = objective.recorded_jacobian(u, step, first_half, r);
+  CovarianceResult cov = covariance_of(u, r, J, config.parameters.names());
+  const double n = static_cast<double>(r.size()), p = static_cast<double>(u.size());
+  if (config.scale_covariance && n > p) cov.scaled *= r.squaredNorm() / (n - p);
+  FitResult with_half;
+  fill_parameters(with_half, config.parameters, u, &cov);
+  out.ensemble.members_m = static_cast<int>(half);
+  for (std::size_t k = 0; k < out.parameters.size(); ++k) {
+    out.ensemble.member_count.push_back({out.parameters[k].name, with_half.parameters[k].ci95_lower,
+                                         with_half.parameters[k].ci95_upper, out.parameters[k].ci95_lower,
+                                         out.parameters[k].ci95_upper});
+  }
+}
+
+// The fitted features of an ensemble fit are the ensemble's mean, with the total spread as their scale.
+void use_ensemble_features(FitResult& out) {
+  for (FeatureComparison& f : out.features) {
+    for (const EnsembleFeatureResult& e : out.ensemble.features) {
+      if (e.curve == f.curve && e.name == f.name) {
+        f.fitted = e.mean;
+        f.sigma = e.total_sd;
+      }
+    }
+  }
 }
 
 // The chi-square p-value and what it means for this fit.
@@ -203,17 +262,22 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   auto log = [&](const std::string& line) {
     if (options.log) options.log(line);
   };
-  const ForwardModel model(config);
+  const int threads = options.threads > 0 ? options.threads : config.threads;
+  const ForwardModel model(config, threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
+                           options.log);
   for (std::size_t k = 0; k < model.curves(); ++k) {
     const PreparedCurve& c = model.curve(k);
     log("curve " + c.spec.file + ": " + std::to_string(c.axis.size()) + " points, noise " + fmt(c.sigma_N) + " N" +
         (c.sigma_estimated ? " (estimated)" : " (given)"));
   }
-  Objective objective(model, options.threads > 0 ? options.threads : config.threads, options.stop);
+  Objective objective(model, threads, options.stop);
   objective.on_batch(progress_line(options, evaluation_budget(config), start_time));
   Eigen::VectorXd u = config.parameters.initial_scaled();
-  objective.evaluate(u);
-  log("start: chi-square " + fmt(objective.best().chi_square));
+  check_ensemble_start(objective, objective.evaluate(u));
+  log("start: chi-square " + fmt(objective.best().chi_square) +
+      (objective.ensemble() ? ", ln det Sigma " + fmt(objective.best().log_det) + " (" + std::to_string(model.members()) +
+                                  " members, " + std::to_string(objective.runs_per_evaluation()) + " runs per evaluation)"
+                            : ""));
 
   FitResult out;
   out.config = config.path;
@@ -278,6 +342,10 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     }
   }
   fill_parameters(out, config.parameters, u, cov ? &*cov : nullptr);
+  if (objective.ensemble()) {
+    out.ensemble = ensemble_result(objective, best);
+    if (cov) fill_member_count(out, objective, u, step, config);
+  }
   if (cov && config.profile_intervals && !objective.stop_requested()) {
     s.intervals = "profile";
     out.stages.push_back({"profile", objective.evaluations()});
@@ -307,10 +375,10 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   // after a stop request, which must end the run promptly.
   const Eigen::VectorXd theta = config.parameters.physical(u);
   if (interrupted) out.warnings.push_back("interrupted: the fitted curves were not simulated again for the report");
-  for (std::size_t k = 0; k < model.curves(); ++k) out.best_scenes.push_back(best_scene(config, k, theta));
+  for (std::size_t k = 0; k < model.curves(); ++k) out.best_scenes.push_back(best_scene(model, k, theta));
   for (std::size_t k = 0; k < model.curves() && !interrupted; ++k) {
     try {
-      const ModelCurve m = model.simulate(k, theta);
+      const ModelCurve m = model.simulate(k, theta, nullptr, model.members() > 0 ? 0 : -1);
       out.curves.push_back(model.comparison(k, m));
       if (const std::string w = axis_range_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
       if (const std::string w = unrelaxed_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
@@ -326,7 +394,12 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     out.history_parameters.emplace_back(x.data(), x.data() + x.size());
     out.history_chi_square.push_back(e.chi_square);
   }
+  if (objective.ensemble()) {
+    use_ensemble_features(out);
+    for (const std::string& w : out.ensemble.unstable) out.warnings.push_back("ensemble member " + w);
+  }
   s.n_evaluations = objective.evaluations();
+  s.n_forward_runs = objective.evaluations() * objective.runs_per_evaluation();
   s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
 
   add_warnings(out, objective);

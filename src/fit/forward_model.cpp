@@ -190,12 +190,21 @@ void check_prepared(const PreparedCurve& c, const FitConfig& config, std::size_t
 
 }  // namespace
 
-ForwardModel::ForwardModel(const FitConfig& config) : config_(config) {
+ForwardModel::ForwardModel(const FitConfig& config, int threads, const std::function<void(const std::string&)>& log)
+    : config_(config) {
   InstrumentFiles files;
   for (const CurveSpec& spec : config.curves) {
     curves_.push_back(prepare(spec, config.residual, files));
     check_prepared(curves_.back(), config, curves_.size() - 1);
   }
+  for (std::size_t k = 0; k < curves_.size(); ++k) {
+    auto same = std::find_if(groups_.begin(), groups_.end(), [&](const std::vector<std::size_t>& g) {
+      return config.curves[g.front()].scene_overrides == config.curves[k].scene_overrides;
+    });
+    if (same == groups_.end()) groups_.push_back({k});
+    else same->push_back(k);
+  }
+  if (config.ensemble.enabled) members_ = build_ensemble(config, threads, log);
   std::size_t residuals = 0;
   for (std::size_t k = 0; k < curves_.size(); ++k) residuals += residual_count(k);
   if (residuals < config.parameters.size()) {
@@ -229,8 +238,10 @@ afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& s
   return io::read_scene_json(scene.document, config.scene_path, config.scene_text, scene.set_keys, "set by " + config.path);
 }
 
-afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) const {
-  afm::Scene s = read_curve_scene(config_, curve_scene_document(config_, k, theta));
+afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta, int member) const {
+  CurveSceneDocument document = curve_scene_document(config_, k, theta);
+  if (member >= 0) apply_member(document.document, document.set_keys, members_[static_cast<std::size_t>(member)], config_.path);
+  afm::Scene s = read_curve_scene(config_, document);
   if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
   if (s.quasi_static && curves_[k].spec.axis == AxisMapping::Time) {
     throw InputError(config_.path, "curve " + curves_[k].spec.file,
@@ -239,14 +250,40 @@ afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta) cons
   return s;
 }
 
-ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop) const {
-  const afm::Scene s = scene(k, theta);
+afm::ExperimentResult ForwardModel::run(std::size_t k, const Eigen::VectorXd& theta, int member,
+                                        const std::atomic<bool>* stop) const {
+  const afm::Scene s = scene(k, theta, member);
   afm::Experiment experiment(s);
   afm::RunOptions options;
   options.stop = stop;
-  const afm::ExperimentResult run = experiment.run(options);
-  if (!run.complete) throw Interrupted();
-  return model_curve(k, theta, run);
+  afm::ExperimentResult result = experiment.run(options);
+  if (!result.complete) throw Interrupted();
+  return result;
+}
+
+ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop,
+                                  int member) const {
+  return model_curve(k, theta, run(k, theta, member, stop));
+}
+
+Eigen::VectorXd ForwardModel::scaled_features(std::size_t k, const ModelCurve& model) const {
+  const PreparedCurve& c = curves_[k];
+  Eigen::VectorXd f(static_cast<Eigen::Index>(c.residual_features.size()));
+  for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
+    const std::string& name = c.residual_features[i];
+    f[static_cast<Eigen::Index>(i)] = model.features.at(name) / c.feature_sigma.at(name);
+  }
+  return f;
+}
+
+Eigen::VectorXd ForwardModel::scaled_measured(std::size_t k) const {
+  const PreparedCurve& c = curves_[k];
+  Eigen::VectorXd y(static_cast<Eigen::Index>(c.residual_features.size()));
+  for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
+    const std::string& name = c.residual_features[i];
+    y[static_cast<Eigen::Index>(i)] = c.features.at(name) / c.feature_sigma.at(name);
+  }
+  return y;
 }
 
 ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const {

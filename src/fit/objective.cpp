@@ -5,9 +5,11 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "sootfit/core/errors.hpp"
+#include "sootfit/fit/likelihood.hpp"
 #include "sootfit/fit/optimizers.hpp"
 
 namespace sootfit::fit {
@@ -55,7 +57,8 @@ constexpr double kFailedResidual = 1e6;
 
 }  // namespace
 
-std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& points) {
+std::vector<Evaluation> Objective::run_points(const std::vector<Eigen::VectorXd>& points, int threads) const {
+  if (ensemble()) return run_ensemble_points(points, threads);
   const std::size_t n_curves = model_.curves();
   std::vector<Evaluation> out(points.size());
   std::vector<char> failed(points.size() * n_curves, 0);
@@ -65,7 +68,7 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
     out[p].residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
   }
   const ParameterSet& params = model_.parameters();
-  parallel_for(points.size() * n_curves, threads_, [&](std::size_t task) {
+  parallel_for(points.size() * n_curves, threads, [&](std::size_t task) {
     const std::size_t p = task / n_curves, k = task % n_curves;
     const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
     try {
@@ -80,42 +83,113 @@ std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& 
     }
   });
   for (std::size_t p = 0; p < points.size(); ++p) {
-    bool cut_short = false;
     for (std::size_t k = 0; k < n_curves; ++k) {
       out[p].failed = out[p].failed || failed[p * n_curves + k];
-      cut_short = cut_short || interrupted[p * n_curves + k];
+      out[p].interrupted = out[p].interrupted || interrupted[p * n_curves + k];
     }
-    out[p].interrupted = cut_short;
-    out[p].chi_square = out[p].residuals.squaredNorm();
-    out[p].cost = cost_of(out[p].residuals);
-    record(out[p]);
+    finish(out[p]);
   }
+  return out;
+}
+
+// Every (point, scene group, member) is one task; each run serves the
+// curves of its group. Results are stored by index, so the thread count
+// changes nothing.
+std::vector<Evaluation> Objective::run_ensemble_points(const std::vector<Eigen::VectorXd>& points, int threads) const {
+  const auto& groups = model_.scene_groups();
+  const std::size_t n_groups = groups.size(), n_members = model_.members(), per_point = n_groups * n_members;
+  std::vector<Evaluation> out(points.size());
+  std::vector<char> failed(points.size() * per_point, 0), interrupted(points.size() * per_point, 0);
+  for (Evaluation& e : out) {
+    for (std::size_t k = 0; k < model_.curves(); ++k) {
+      e.member_features.push_back(Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n_members),
+                                                            static_cast<Eigen::Index>(model_.residual_count(k)),
+                                                            std::numeric_limits<double>::quiet_NaN()));
+    }
+  }
+  const ParameterSet& params = model_.parameters();
+  parallel_for(points.size() * per_point, threads, [&](std::size_t task) {
+    const std::size_t p = task / per_point, g = (task / n_members) % n_groups, m = task % n_members;
+    const Eigen::VectorXd theta = params.physical(points[p]);
+    try {
+      const afm::ExperimentResult run = model_.run(groups[g].front(), theta, static_cast<int>(m), stop_);
+      for (std::size_t k : groups[g]) {
+        out[p].member_features[k].row(static_cast<Eigen::Index>(m)) =
+            model_.scaled_features(k, model_.model_curve(k, theta, run)).transpose();
+      }
+    } catch (const Interrupted&) {
+      interrupted[task] = 1;
+    } catch (const InstabilityError&) {
+      failed[task] = 1;
+    }
+  });
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    Evaluation& e = out[p];
+    e.scaled = points[p];
+    e.member_failed.assign(n_members, 0);
+    for (std::size_t t = 0; t < per_point; ++t) {
+      e.member_failed[t % n_members] = e.member_failed[t % n_members] || failed[p * per_point + t];
+      e.interrupted = e.interrupted || interrupted[p * per_point + t];
+    }
+    for (std::size_t m = 0; m < n_members; ++m) {
+      if (!e.member_failed[m]) continue;
+      for (Eigen::MatrixXd& f : e.member_features) f.row(static_cast<Eigen::Index>(m)).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+    const WhitenedResiduals w = e.interrupted ? WhitenedResiduals{{}, 0.0, false} : whiten(e);
+    e.failed = !w.enough && !e.interrupted;
+    e.residuals = w.enough ? w.residuals : Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n_residuals_), kFailedResidual);
+    e.log_det = w.enough ? w.log_det : 0.0;
+    finish(e);
+  }
+  return out;
+}
+
+WhitenedResiduals Objective::whiten(const Evaluation& e, const Evaluation* whitening, const std::vector<bool>& use) const {
+  const Evaluation& w = whitening ? *whitening : e;
+  const std::size_t n_members = model_.members();
+  const auto usable = [&](const Evaluation& at, std::size_t m) {
+    return !at.member_failed.empty() && !at.member_failed[m] && (use.empty() || use[m]);
+  };
+  std::vector<Eigen::Index> rows_e, rows_w;
+  for (std::size_t m = 0; m < n_members; ++m) {
+    if (usable(e, m)) rows_e.push_back(static_cast<Eigen::Index>(m));
+    if (usable(w, m)) rows_w.push_back(static_cast<Eigen::Index>(m));
+  }
+  const std::size_t needed = static_cast<std::size_t>(std::max(2, use.empty() ? model_.min_members() : 2));
+  WhitenedResiduals out;
+  out.residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
+  if (rows_e.size() < needed || rows_w.size() < needed) {
+    out.enough = false;
+    out.residuals.setConstant(kFailedResidual);
+    return out;
+  }
+  for (std::size_t k = 0; k < model_.curves(); ++k) {
+    const EnsembleGaussian g = ensemble_gaussian(w.member_features[k](rows_w, Eigen::all));
+    const Eigen::VectorXd mean = e.member_features[k](rows_e, Eigen::all).colwise().mean().transpose();
+    out.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k))) =
+        whitened_residual(g, mean, model_.scaled_measured(k));
+    out.log_det += g.log_det;
+  }
+  return out;
+}
+
+void Objective::finish(Evaluation& e) const {
+  e.chi_square = e.residuals.squaredNorm();
+  e.cost = cost_of(e.residuals) + e.log_det;
+}
+
+long Objective::runs_per_evaluation() const {
+  return ensemble() ? static_cast<long>(model_.scene_groups().size() * model_.members()) : static_cast<long>(model_.curves());
+}
+
+std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& points) {
+  std::vector<Evaluation> out = run_points(points, threads_);
+  for (const Evaluation& e : out) record(e);
   if (on_batch_) on_batch_(*this);
   return out;
 }
 
-Evaluation Objective::compute(const Eigen::VectorXd& scaled) const {
-  Evaluation e;
-  e.scaled = scaled;
-  e.residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
-  const Eigen::VectorXd theta = model_.parameters().physical(scaled);
-  for (std::size_t k = 0; k < model_.curves(); ++k) {
-    const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
-    try {
-      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) =
-          model_.residuals(k, model_.simulate(k, theta, stop_));
-    } catch (const Interrupted&) {
-      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
-      e.interrupted = true;
-    } catch (const InstabilityError&) {
-      e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
-      e.failed = true;
-    }
-  }
-  e.chi_square = e.residuals.squaredNorm();
-  e.cost = cost_of(e.residuals);
-  return e;
-}
+Evaluation Objective::compute(const Eigen::VectorXd& scaled) const { return run_points({scaled}, 1).front(); }
 
 double Objective::cost_of(const Eigen::VectorXd& r) const {
   const ResidualSpec& spec = model_.config().residual;
@@ -125,24 +199,68 @@ double Objective::cost_of(const Eigen::VectorXd& r) const {
   return sum;
 }
 
-Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h, const std::vector<bool>& held) {
-  const Eigen::Index n = u.size();
-  const auto is_held = [&](Eigen::Index k) { return static_cast<std::size_t>(k) < held.size() && held[static_cast<std::size_t>(k)]; };
+const Evaluation* Objective::find(const Eigen::VectorXd& scaled) const {
+  for (auto e = history_.rbegin(); e != history_.rend(); ++e) {
+    if (e->scaled.size() == scaled.size() && e->scaled == scaled) return &*e;
+  }
+  return nullptr;
+}
+
+namespace {
+
+// The points of a central-difference Jacobian: u +- h e_k for each free k.
+std::vector<Eigen::VectorXd> difference_points(const Eigen::VectorXd& u, double h, const std::vector<Eigen::Index>& columns) {
   std::vector<Eigen::VectorXd> points;
-  std::vector<Eigen::Index> columns;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    if (is_held(k)) continue;
-    columns.push_back(k);
+  for (Eigen::Index k : columns) {
     for (double sign : {1.0, -1.0}) {
       Eigen::VectorXd v = u;
       v[k] += sign * h;
       points.push_back(v);
     }
   }
-  const std::vector<Evaluation> runs = evaluate(points);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_residuals_), n);
+  return points;
+}
+
+std::vector<Eigen::Index> free_columns(Eigen::Index n, const std::vector<bool>& held) {
+  std::vector<Eigen::Index> columns;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (!(static_cast<std::size_t>(k) < held.size() && held[static_cast<std::size_t>(k)])) columns.push_back(k);
+  }
+  return columns;
+}
+
+}  // namespace
+
+Eigen::MatrixXd Objective::jacobian(const Eigen::VectorXd& u, double h, const std::vector<bool>& held) {
+  const std::vector<Eigen::Index> columns = free_columns(u.size(), held);
+  std::vector<Eigen::VectorXd> points = difference_points(u, h, columns);
+  const bool run_centre = ensemble() && find(u) == nullptr;
+  if (run_centre) points.insert(points.begin(), u);
+  std::vector<Evaluation> runs = evaluate(points);
+  if (run_centre) runs.erase(runs.begin());
+  const Evaluation* centre = ensemble() ? find(u) : nullptr;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_residuals_), u.size());
   for (std::size_t c = 0; c < columns.size(); ++c) {
-    J.col(columns[c]) = (runs[2 * c].residuals - runs[2 * c + 1].residuals) / (2.0 * h);
+    const Eigen::VectorXd plus = centre ? whiten(runs[2 * c], centre).residuals : runs[2 * c].residuals;
+    const Eigen::VectorXd minus = centre ? whiten(runs[2 * c + 1], centre).residuals : runs[2 * c + 1].residuals;
+    J.col(columns[c]) = (plus - minus) / (2.0 * h);
+  }
+  return J;
+}
+
+Eigen::MatrixXd Objective::recorded_jacobian(const Eigen::VectorXd& u, double h, const std::vector<bool>& use,
+                                             Eigen::VectorXd& residuals) const {
+  const Evaluation* centre = find(u);
+  if (!centre) throw std::logic_error("recorded_jacobian: no recorded evaluation at the point");
+  residuals = whiten(*centre, centre, use).residuals;
+  const std::vector<Eigen::Index> columns = free_columns(u.size(), {});
+  const std::vector<Eigen::VectorXd> points = difference_points(u, h, columns);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_residuals_), u.size());
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const Evaluation* plus = find(points[2 * c]);
+    const Evaluation* minus = find(points[2 * c + 1]);
+    if (!plus || !minus) throw std::logic_error("recorded_jacobian: a difference point was not evaluated");
+    J.col(columns[c]) = (whiten(*plus, centre, use).residuals - whiten(*minus, centre, use).residuals) / (2.0 * h);
   }
   return J;
 }
@@ -161,6 +279,8 @@ void Objective::record(const Evaluation& e) {
   if (e.interrupted && !history_.empty()) return;
   history_.push_back(e);
   if (e.failed) ++failures_;
+  member_failures_.resize(model_.members(), 0);
+  for (std::size_t m = 0; m < e.member_failed.size(); ++m) member_failures_[m] += e.member_failed[m];
   if (history_.size() == 1 || e.cost < history_[best_].cost) best_ = history_.size() - 1;
 }
 

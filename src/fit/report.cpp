@@ -131,7 +131,14 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result) {
     if (!warning.empty()) shown.warnings.push_back(warning);
   set.add(fit_tmp, (base / "fit.png").string());
   set.add(convergence_tmp, (base / "convergence.png").string());
-  const std::string md = report_markdown(shown, fit_tmp.empty() ? "" : "fit.png", convergence_tmp.empty() ? "" : "convergence.png");
+  std::string ensemble_tmp;
+  if (result.ensemble.enabled) {
+    const std::string warning = try_plot(stage_ensemble_plot, base / "ensemble.png", result, ensemble_tmp);
+    if (!warning.empty()) shown.warnings.push_back(warning);
+  }
+  set.add(ensemble_tmp, (base / "ensemble.png").string());
+  const std::string md = report_markdown(shown, fit_tmp.empty() ? "" : "fit.png", convergence_tmp.empty() ? "" : "convergence.png",
+                                         ensemble_tmp.empty() ? "" : "ensemble.png");
   set.add(write_temporary(paths.markdown, [&](std::ostream& out) { out << md; }), paths.markdown);
 
   // An incomplete report does not replace a complete one without keeping it.

@@ -157,6 +157,51 @@ std::vector<T> column(const std::vector<ParameterResult>& parameters, F field) {
   return out;
 }
 
+// /ensemble: members (attribute), probe_particles, per feature row the
+// curve and name (attributes) with measured, mean, geometric_sd,
+// measurement_sd, total_sd and member_values [features x members]; the
+// member-count table as ci95_m_lower/upper and ci95_2m_lower/upper per parameter.
+void write_ensemble(const Checker& check, hid_t file, const EnsembleResult& e) {
+  Hid group = make_group(check, file, "ensemble");
+  strings_attribute(check, group.get(), "members", e.members);
+  int_attribute(check, group.get(), "min_members", e.min_members);
+  int_attribute(check, group.get(), "runs_per_evaluation", e.runs_per_evaluation);
+  double_attribute(check, group.get(), "log_det", e.log_det);
+  doubles(check, group.get(), "probe_particles", std::vector<double>(e.probe_particles.begin(), e.probe_particles.end()));
+  std::vector<std::string> curves, names;
+  std::vector<double> measured, mean, geometric, measurement, total, values;
+  for (const EnsembleFeatureResult& f : e.features) {
+    curves.push_back(f.curve);
+    names.push_back(f.name);
+    measured.push_back(f.measured);
+    mean.push_back(f.mean);
+    geometric.push_back(f.geometric_sd);
+    measurement.push_back(f.measurement_sd);
+    total.push_back(f.total_sd);
+    values.insert(values.end(), f.members.begin(), f.members.end());
+  }
+  strings_attribute(check, group.get(), "curve", curves);
+  strings_attribute(check, group.get(), "name", names);
+  doubles(check, group.get(), "measured", measured);
+  doubles(check, group.get(), "mean", mean);
+  doubles(check, group.get(), "geometric_sd", geometric);
+  doubles(check, group.get(), "measurement_sd", measurement);
+  doubles(check, group.get(), "total_sd", total);
+  write_dataset(check, group.get(), "member_values", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+                {e.features.size(), e.members.size()}, values.data(), "feature unit");
+  std::vector<double> lo_m, hi_m, lo_2m, hi_2m;
+  for (const MemberCountInterval& m : e.member_count) {
+    lo_m.push_back(m.lower_m);
+    hi_m.push_back(m.upper_m);
+    lo_2m.push_back(m.lower_2m);
+    hi_2m.push_back(m.upper_2m);
+  }
+  doubles(check, group.get(), "ci95_m_lower", lo_m);
+  doubles(check, group.get(), "ci95_m_upper", hi_m);
+  doubles(check, group.get(), "ci95_2m_lower", lo_2m);
+  doubles(check, group.get(), "ci95_2m_upper", hi_2m);
+}
+
 void write_contents(const Checker& check, hid_t file, const FitResult& result) {
   string_attribute(check, file, "creator", "sootfit");
   string_attribute(check, file, "config", result.config);
@@ -243,6 +288,7 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
   string_attribute(check, statistics.get(), "method", s.method);
   string_attribute(check, statistics.get(), "residual", s.residual);
   int_attribute(check, statistics.get(), "n_evaluations", s.n_evaluations);
+  int_attribute(check, statistics.get(), "n_forward_runs", s.n_forward_runs);
   int_attribute(check, statistics.get(), "n_data", s.n_data);
   int_attribute(check, statistics.get(), "n_variables", s.n_variables);
   double_attribute(check, statistics.get(), "chi_square", s.chi_square);
@@ -252,6 +298,7 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
   double_attribute(check, statistics.get(), "wall_seconds", s.wall_seconds);
   string_attribute(check, statistics.get(), "termination", s.termination);
   flag_attribute(check, statistics.get(), "complete", s.complete);
+  if (result.ensemble.enabled) write_ensemble(check, file, result.ensemble);
 }
 
 }  // namespace

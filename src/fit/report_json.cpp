@@ -14,9 +14,44 @@ using nlohmann::json;
 // would still hold a NaN number.)
 json number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 
+json numbers(const std::vector<double>& values) {
+  json out = json::array();
+  for (double v : values) out.push_back(number(v));
+  return out;
+}
+
 constexpr double kReportedCorrelation = 0.1;
 
 }  // namespace
+
+json ensemble_json(const EnsembleResult& e) {
+  json features = json::array();
+  for (const EnsembleFeatureResult& f : e.features)
+    features.push_back({{"curve", f.curve}, {"name", f.name}, {"measured", number(f.measured)}, {"mean", number(f.mean)},
+                        {"geometric_sd", number(f.geometric_sd)}, {"measurement_sd", number(f.measurement_sd)},
+                        {"total_sd", number(f.total_sd)}, {"members", numbers(f.members)}});
+  json population = json::array();
+  for (const PopulationFeature& p : e.population)
+    population.push_back({{"name", p.name}, {"curves", p.curves}, {"measured_mean", number(p.measured_mean)},
+                          {"measured_sd", number(p.measured_sd)}, {"ensemble_mean", number(p.ensemble_mean)},
+                          {"ensemble_sd", number(p.ensemble_sd)}});
+  json member_count = json::object();
+  for (const MemberCountInterval& m : e.member_count)
+    member_count[m.name] = {{"ci95_m", json::array({number(m.lower_m), number(m.upper_m)})},
+                            {"ci95_2m", json::array({number(m.lower_2m), number(m.upper_2m)})}};
+  return {{"members", e.members},
+          {"probe_particles", e.probe_particles},
+          {"min_members", e.min_members},
+          {"unstable", e.unstable},
+          {"runs_per_evaluation", e.runs_per_evaluation},
+          {"log_det", number(e.log_det)},
+          {"shrinkage", number(e.shrinkage)},
+          {"cache_folder", e.cache_folder},
+          {"features", std::move(features)},
+          {"population", std::move(population)},
+          {"m", e.members_m},
+          {"member_count", std::move(member_count)}};
+}
 
 json report_json(const FitResult& result) {
   const FitStatistics& s = result.statistics;
@@ -47,6 +82,7 @@ json report_json(const FitResult& result) {
       {"method", s.method},
       {"residual", s.residual},
       {"n_evaluations", s.n_evaluations},
+      {"n_forward_runs", s.n_forward_runs},
       {"n_data", s.n_data},
       {"n_variables", s.n_variables},
       {"chi_square", number(s.chi_square)},
@@ -101,9 +137,11 @@ json report_json(const FitResult& result) {
     minima.push_back({{"values", std::move(values)}, {"chi_square", number(m.chi_square)}, {"starts", m.starts}});
   }
 
-  return {{"parameters", std::move(parameters)}, {"minima", std::move(minima)}, {"statistics", std::move(statistics)},
-          {"warnings", result.warnings},         {"correlations", std::move(correlations)},
-          {"features", std::move(features)},     {"curves", std::move(curves)}};
+  json out = {{"parameters", std::move(parameters)}, {"minima", std::move(minima)}, {"statistics", std::move(statistics)},
+              {"warnings", result.warnings},         {"correlations", std::move(correlations)},
+              {"features", std::move(features)},     {"curves", std::move(curves)}};
+  if (result.ensemble.enabled) out["ensemble"] = ensemble_json(result.ensemble);
+  return out;
 }
 
 }  // namespace sootfit::fit

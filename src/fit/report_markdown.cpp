@@ -109,7 +109,7 @@ void picture(std::string& md, const std::string& link, const std::string& alt,
 }  // namespace
 
 std::string report_markdown(const FitResult& result, const std::string& fit_png,
-                            const std::string& convergence_png) {
+                            const std::string& convergence_png, const std::string& ensemble_png) {
   const FitStatistics& s = result.statistics;
   std::string md = "# Fit report\n\n";
   if (!result.config.empty()) md += "Configuration: " + code(result.config) + "\n\n";
@@ -133,6 +133,7 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
       {"fitting method", code(s.method)},
       {"residual", cell(s.residual)},
       {"function evals", count(s.n_evaluations)},
+      {"forward runs", count(s.n_forward_runs)},
       {"data points", count(s.n_data)},
       {"variables", count(s.n_variables)},
       {"chi-square", format(s.chi_square)},
@@ -243,6 +244,8 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
     md += "\n";
   }
 
+  if (result.ensemble.enabled) md += ensemble_markdown(result.ensemble);
+
   md += "## [[Warnings]]\n\n";
   if (result.warnings.empty()) md += "None.\n";
   for (const std::string& warning : result.warnings) {
@@ -259,6 +262,8 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
   picture(md, fit_png, "Measured (points) and fitted (line) force of each curve, residuals below",
           "fit.png");
   picture(md, convergence_png, "Chi-square of each forward evaluation", "convergence.png");
+  if (result.ensemble.enabled)
+    picture(md, ensemble_png, "Each feature over the ensemble at the fitted parameters, with the measured values", "ensemble.png");
   return md;
 }
 

@@ -433,6 +433,51 @@ std::string stage_convergence_plot(const std::string& png_path, const FitResult&
   return png_tmp;
 }
 
+std::string stage_ensemble_plot(const std::string& png_path, const FitResult& result) {
+  const EnsembleResult& e = result.ensemble;
+  if (!e.enabled || e.features.empty()) throw std::runtime_error("the result has no ensemble features to plot");
+  // The features of the first curve, with every curve's measured value.
+  std::vector<const EnsembleFeatureResult*> shown;
+  for (const EnsembleFeatureResult& f : e.features) {
+    if (f.curve == e.features.front().curve) shown.push_back(&f);
+  }
+  ScratchFolder scratch;
+  const std::string png_tmp = create_temporary_file(png_path);
+  const std::size_t columns = std::min<std::size_t>(3, shown.size()), rows = (shown.size() + columns - 1) / columns;
+  std::ostringstream gp;
+  gp << preamble(png_tmp, static_cast<int>(380 * columns), static_cast<int>(320 * rows + 60))
+     << "set multiplot layout " << rows << "," << columns << " title "
+     << gp_string("Ensemble of " + std::to_string(e.members.size()) + " members at the fitted parameters: each member (grey), "
+                  "their quartiles (box), mean +- total sd (blue), measured (red)")
+     << incomplete_line(result) << " noenhanced font ',12'\n"
+     << "set xrange [0.3:3.7]\nset xtics ('members' 1, 'mean' 2, 'measured' 3)\nset key off\nset style fill empty\n"
+     << "set style boxplot nooutliers\nset boxwidth 0.4\n";
+  for (std::size_t i = 0; i < shown.size(); ++i) {
+    const EnsembleFeatureResult& f = *shown[i];
+    std::string members, measured;
+    for (std::size_t m = 0; m < f.members.size(); ++m) {
+      const double jitter = 0.6 * ((static_cast<double>(m) + 0.5) / static_cast<double>(f.members.size()) - 0.5);
+      members += data(1.0 + jitter) + ' ' + data(f.members[m]) + '\n';
+    }
+    for (const EnsembleFeatureResult& g : e.features) {
+      if (g.name == f.name) measured += "3 " + data(g.measured) + '\n';
+    }
+    const std::string members_path = scratch.file("members" + std::to_string(i) + ".dat");
+    const std::string measured_path = scratch.file("measured" + std::to_string(i) + ".dat");
+    write_text(members_path, members);
+    write_text(measured_path, measured);
+    gp << "set title " << gp_string(f.name) << " noenhanced\n"
+       << "plot " << gp_string(members_path) << " using (1):2 with boxplot lc rgb '#555555', \\\n"
+       << "     '' using 1:2 with points pt 7 ps 0.8 lc rgb '#999999', \\\n"
+       << "     '-' using 1:2:3 with yerrorbars pt 5 ps 1.2 lw 2 lc rgb '#1f77b4', \\\n"
+       << "     " << gp_string(measured_path) << " using 1:2 with points pt 9 ps 1.8 lc rgb '#d62728'\n"
+       << "2 " << data(f.mean) << ' ' << data(f.total_sd) << "\ne\n";
+  }
+  gp << "unset multiplot\n";
+  run_gnuplot(scratch, gp.str(), png_tmp);
+  return png_tmp;
+}
+
 void write_fit_plot(const std::string& png_path, const FitResult& result) {
   commit_temporary(stage_fit_plot(png_path, result), png_path);
 }

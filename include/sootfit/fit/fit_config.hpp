@@ -10,7 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sootfit/fit/ensemble.hpp"
 #include "sootfit/fit/parameters.hpp"
+#include "sootfit/io/json_object.hpp"
 
 namespace sootfit::fit {
 
@@ -79,6 +81,7 @@ struct FitConfig {
   bool covariance = true;
   bool scale_covariance = true;    // errors scaled by sqrt(reduced chi-square), as lmfit's scale_covar
   bool profile_intervals = false;  // optimizer.intervals = "profile": profile-likelihood intervals too
+  EnsembleSpec ensemble;           // the `ensemble` block (ensemble.hpp); enabled = false without one
 };
 
 // Reads and checks a fit configuration; bad input throws InputError naming
@@ -89,6 +92,12 @@ FitConfig read_fit_config(const std::string& path);
 // and a whole fit: the start point, every stage and the covariance's 2n + 1.
 long stage_budget(const StageSpec& stage);
 long evaluation_budget(const FitConfig& config);
+
+// A path relative to the folder of base_file, normalised.
+std::string resolve(const std::string& base_file, const std::string& relative);
+// A file named at `key` of `where`: InputError unless it is there and is not a folder.
+void check_input_file(const io::JsonObject& where, const std::string& key, const std::string& file,
+                      const std::string& what);
 
 // The NLopt algorithm names the configuration accepts.
 const std::vector<std::string>& nlopt_method_names();

@@ -42,7 +42,8 @@ struct Minimum {
 struct FitStatistics {
   std::string method;          // the pipeline, e.g. "GN_DIRECT_L -> ceres"
   std::string residual;        // "pointwise" or "features"
-  long n_evaluations = 0;      // forward-model runs
+  long n_evaluations = 0;      // evaluations of the objective (points)
+  long n_forward_runs = 0;     // simulations they took: per evaluation every curve (an ensemble: every scene group x member)
   long n_data = 0;
   long n_variables = 0;
   double chi_square = kUnknown;
@@ -101,6 +102,51 @@ struct FeatureComparison {
   double sigma = kUnknown;
 };
 
+// An ensemble fit (fits/README.md, "ensemble"): the members' features at the
+// reported point, and what the ensemble adds to the uncertainty.
+struct EnsembleFeatureResult {
+  std::string curve;
+  std::string name;
+  std::vector<double> members;       // each member's value (NaN: it became unstable there)
+  double measured = kUnknown;
+  double mean = kUnknown;            // over the members that ran
+  double geometric_sd = kUnknown;    // sqrt of Sigma_geo's diagonal (likelihood.hpp), in the feature's unit
+  double measurement_sd = kUnknown;  // the feature's scale s (Sigma_meas)
+  double total_sd = kUnknown;        // sqrt of Sigma's diagonal
+};
+
+// Population mode: a feature over the measured curves and over the ensemble.
+struct PopulationFeature {
+  std::string name;
+  int curves = 0;
+  double measured_mean = kUnknown, measured_sd = kUnknown;
+  double ensemble_mean = kUnknown, ensemble_sd = kUnknown;  // ensemble_sd: sqrt(Sigma_ii), measurement included
+};
+
+// A parameter's 95 % Wald interval with the first half of the members (M)
+// and with all of them (2M), from the same covariance runs.
+struct MemberCountInterval {
+  std::string name;
+  double lower_m = kUnknown, upper_m = kUnknown;
+  double lower_2m = kUnknown, upper_2m = kUnknown;
+};
+
+struct EnsembleResult {
+  bool enabled = false;
+  std::vector<std::string> members;    // names, in member order
+  std::vector<int> probe_particles;
+  int min_members = 0;
+  std::vector<std::string> unstable;   // members that became unstable, with in how many evaluations
+  long runs_per_evaluation = 0;        // scene groups x members
+  double log_det = kUnknown;           // sum over curves of ln det Sigma (features in units of their scales)
+  double shrinkage = kUnknown;         // lambda of likelihood.hpp at the reported point
+  std::string cache_folder;            // generated members: where they are kept
+  std::vector<EnsembleFeatureResult> features;
+  std::vector<PopulationFeature> population;     // with more than one measured curve
+  int members_m = 0;                             // M of the member-count table (2M = all members)
+  std::vector<MemberCountInterval> member_count;  // empty without a covariance or with fewer than 4 members
+};
+
 struct FitResult {
   std::string config;          // the fit configuration file
   std::vector<ParameterResult> parameters;
@@ -110,6 +156,7 @@ struct FitResult {
   std::vector<FeatureComparison> features;
   std::vector<std::string> warnings;
   std::vector<Minimum> minima;           // multistart stages: distinct minima, best first
+  EnsembleResult ensemble;
   // The scene of each curve at the reported point, its aggregate file as an
   // absolute path (the report writer makes it relative to the report folder).
   std::vector<nlohmann::json> best_scenes;

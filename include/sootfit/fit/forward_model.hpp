@@ -3,6 +3,7 @@
 // residuals (divided by the noise level) out, one block per measured curve.
 // Scene -> Experiment -> apparent force -> mapped onto the measured axis.
 #include <atomic>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -77,7 +78,10 @@ afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& s
 
 class ForwardModel {
  public:
-  explicit ForwardModel(const FitConfig& config);
+  // With an ensemble its members are built here, before any forward run
+  // (build_ensemble: generated ones `threads` at a time, `log` a line each).
+  explicit ForwardModel(const FitConfig& config, int threads = 1,
+                        const std::function<void(const std::string&)>& log = {});
 
   std::size_t curves() const { return curves_.size(); }
   const PreparedCurve& curve(std::size_t k) const { return curves_[k]; }
@@ -85,12 +89,28 @@ class ForwardModel {
   const ParameterSet& parameters() const { return config_.parameters; }
   const FitConfig& config() const { return config_; }
 
-  // Scene of curve k at the physical parameter values theta; InputError when
-  // it has no tip, or a quasi-static protocol for a curve on a time axis.
-  afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta) const;
+  // The ensemble's members (none without an ensemble) and its minimum.
+  std::size_t members() const { return members_.size(); }
+  const EnsembleMember& member(std::size_t m) const { return members_[m]; }
+  int min_members() const { return config_.ensemble.min_members; }
+  // The curves that share one simulation (equal scene_overrides), each group
+  // in curve order: an ensemble runs every member once per group.
+  const std::vector<std::vector<std::size_t>>& scene_groups() const { return groups_; }
+
+  // Scene of curve k at the physical parameter values theta (for ensemble
+  // member `member`, or the configuration's own aggregate when it is -1);
+  // InputError when it has no tip, or a quasi-static protocol for a curve on
+  // a time axis.
+  afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
   // Runs curve k's simulation at theta. Throws InstabilityError if it blows
   // up, and Interrupted when `stop` is set during the run.
-  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr) const;
+  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr,
+                      int member = -1) const;
+  afm::ExperimentResult run(std::size_t k, const Eigen::VectorXd& theta, int member, const std::atomic<bool>* stop) const;
+  // Curve k's residual features of a model curve, and the measured ones, in
+  // units of their scales (feature_sigma): what the ensemble likelihood compares.
+  Eigen::VectorXd scaled_features(std::size_t k, const ModelCurve& model) const;
+  Eigen::VectorXd scaled_measured(std::size_t k) const;
   // The model curve of a finished run of curve k's scene at theta.
   ModelCurve model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const;
   // Residuals of curve k: (model - measured) / sigma, pointwise or per feature.
@@ -102,6 +122,8 @@ class ForwardModel {
  private:
   const FitConfig& config_;
   std::vector<PreparedCurve> curves_;
+  std::vector<EnsembleMember> members_;
+  std::vector<std::vector<std::size_t>> groups_;
 };
 
 // The simulated apparent-force curve of a finished run on the measured axis

@@ -18,11 +18,25 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
 
 struct Evaluation {
   Eigen::VectorXd scaled;
-  Eigen::VectorXd residuals;  // all curves, stacked
+  Eigen::VectorXd residuals;  // all curves, stacked (an ensemble's: whitened, likelihood.hpp)
   double chi_square;          // sum of squares
-  double cost;                // what the optimisers minimise: sum of the robust loss of the squares
-  bool failed = false;        // the forward run became unstable
+  double cost;                // what the optimisers minimise: sum of the robust loss of the squares (+ log_det)
+  bool failed = false;        // the forward run became unstable (an ensemble: fewer than min_members ran)
   bool interrupted = false;   // cut short by a stop request: not a point of the fit
+  // An ensemble: the sum over curves of ln det Sigma, each curve's member
+  // features in units of their scales (one row per member), and which members
+  // became unstable (their rows are NaN; the others make the likelihood).
+  double log_det = 0.0;
+  std::vector<Eigen::MatrixXd> member_features;
+  std::vector<char> member_failed;
+};
+
+// An ensemble evaluation's residuals and ln det Sigma, from the members
+// marked in `use` (all that ran when empty).
+struct WhitenedResiduals {
+  Eigen::VectorXd residuals;
+  double log_det = 0.0;
+  bool enough = true;  // at least min_members (and 2) members ran
 };
 
 class Objective {
@@ -48,8 +62,27 @@ class Objective {
 
   // Jacobian of all residuals by central differences with step h in scaled
   // units: the 2n perturbed runs go in one parallel batch. Columns of held
-  // parameters (held[k] true) are left zero and cost no run.
+  // parameters (held[k] true) are left zero and cost no run. An ensemble's
+  // residuals are whitened with the covariance Sigma at `scaled` held fixed
+  // (the evaluation there is taken from the history, or run in the batch).
   Eigen::MatrixXd jacobian(const Eigen::VectorXd& scaled, double h, const std::vector<bool>& held = {});
+
+  // Ensemble: e's residuals whitened with the covariance of `whitening`
+  // (e's own when null), from the members in `use` (all when empty).
+  WhitenedResiduals whiten(const Evaluation& e, const Evaluation* whitening = nullptr,
+                           const std::vector<bool>& use = {}) const;
+  bool ensemble() const { return model_.members() > 0; }
+  // Forward runs per evaluation: curves, or scene groups times members.
+  long runs_per_evaluation() const;
+  // Per member: the recorded evaluations in which it became unstable.
+  const std::vector<long>& member_failures() const { return member_failures_; }
+  // The recorded evaluation at exactly `scaled` (the latest), or null.
+  const Evaluation* find(const Eigen::VectorXd& scaled) const;
+  // Jacobian from recorded runs: the evaluations at `scaled` and at
+  // scaled +- h e_k (k not held) must be in the history (jacobian() made
+  // them); ensemble residuals from the members in `use` only.
+  Eigen::MatrixXd recorded_jacobian(const Eigen::VectorXd& scaled, double h, const std::vector<bool>& use,
+                                    Eigen::VectorXd& residuals) const;
 
   long evaluations() const { return static_cast<long>(history_.size()); }
   long failures() const { return failures_; }
@@ -74,6 +107,12 @@ class Objective {
   std::size_t best_ = 0;
   long failures_ = 0;
   std::function<void(const Objective&)> on_batch_;
+  std::vector<long> member_failures_;
+
+  // Runs the points on `threads` threads, without recording them.
+  std::vector<Evaluation> run_points(const std::vector<Eigen::VectorXd>& points, int threads) const;
+  std::vector<Evaluation> run_ensemble_points(const std::vector<Eigen::VectorXd>& points, int threads) const;
+  void finish(Evaluation& e) const;  // chi_square and cost from the residuals (and log_det)
 };
 
 }  // namespace sootfit::fit

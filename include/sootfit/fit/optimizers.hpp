@@ -82,5 +82,8 @@ struct CovarianceResult {
 // the Jacobian is rank deficient, the parameters spanning its null space are
 // named as not identifiable and the covariance of the others is returned.
 CovarianceResult covariance_at(Objective& objective, const Eigen::VectorXd& u, double step);
+// The same from residuals r and their Jacobian J at u (names: the parameters').
+CovarianceResult covariance_of(const Eigen::VectorXd& u, const Eigen::VectorXd& r, const Eigen::MatrixXd& J,
+                               const std::vector<std::string>& names);
 
 }  // namespace sootfit::fit

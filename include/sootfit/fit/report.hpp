@@ -30,7 +30,8 @@
 namespace sootfit::fit {
 
 // The files of a report set, in the order they are renamed into place.
-inline constexpr const char* kReportFiles[] = {"report.json", "report.h5", "best_scene.json", "fit.png", "convergence.png", "report.md"};
+inline constexpr const char* kReportFiles[] = {"report.json", "report.h5", "best_scene.json", "fit.png", "convergence.png",
+                                               "ensemble.png", "report.md"};
 // Where a complete report set is kept when an incomplete one replaces it.
 inline constexpr const char* kPreviousReportFolder = "report.previous";
 
@@ -62,11 +63,20 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result);
 //   curves: [{name, sigma_N, sigma_estimated, n_points}]
 // NaN and infinite numbers (unknown, or an unbounded side) are stored as null.
 nlohmann::json report_json(const FitResult& result);
+// report.json's `ensemble` (an ensemble fit only): members, probe_particles,
+// min_members, unstable, runs_per_evaluation, log_det, shrinkage,
+// cache_folder, features [{curve, name, measured, mean, geometric_sd,
+// measurement_sd, total_sd, members: [value per member]}], population
+// [{name, curves, measured_mean, measured_sd, ensemble_mean, ensemble_sd}],
+// m (M of the member-count table), member_count.<name>.{ci95_m, ci95_2m}.
+nlohmann::json ensemble_json(const EnsembleResult& ensemble);
 
 // report.md's content. fit_png and convergence_png are the links to embed
 // (relative to the Markdown file); an empty one says the plot is missing.
 std::string report_markdown(const FitResult& result, const std::string& fit_png,
-                            const std::string& convergence_png);
+                            const std::string& convergence_png, const std::string& ensemble_png = "");
+// The Ensemble section of report.md (an ensemble fit).
+std::string ensemble_markdown(const EnsembleResult& ensemble);
 
 // The single writers, each atomic (temporary file + rename) and each throwing
 // std::runtime_error naming its file on failure. write_fit_report calls them.
@@ -83,6 +93,10 @@ std::vector<std::string> write_best_scenes(const std::string& dir, const FitResu
 std::vector<std::string> best_scene_files_in(const std::string& dir);
 void write_fit_plot(const std::string& png_path, const FitResult& result);
 void write_convergence_plot(const std::string& png_path, const FitResult& result);
+// ensemble.png (an ensemble fit): per feature, the members' values at the
+// fitted point (points and a box of their quartiles), the ensemble mean with
+// its total spread, and the measured value(s) marked.
+std::string stage_ensemble_plot(const std::string& png_path, const FitResult& result);
 // The same, up to the rename: each returns the finished temporary file
 // (create_temporary_file) for the caller to commit.
 std::string stage_report_hdf5(const std::string& path, const FitResult& result);

@@ -1,0 +1,43 @@
+#pragma once
+// The Gaussian likelihood of measured curve features given an ensemble
+// (fits/README.md, "Ensemble likelihood"). Features enter in units of their
+// measurement scales s_i (residual.feature_sigmas or the defaults), so that
+// Sigma_meas = I. Over the M members' feature vectors f_m:
+//
+//   mu      = (1/M) sum f_m
+//   S       = 1/(M-1) sum (f_m - mu)(f_m - mu)^T            (sample covariance)
+//   S_lambda = (1 - lambda) S + lambda diag(S),  lambda = min(1, d / M)
+//   Sigma   = I + (1 + 1/M) S_lambda
+//
+// d the number of features. lambda shrinks the sample covariance towards its
+// diagonal when few members estimate many covariances (the floor for small
+// member counts: at M <= d only the variances are kept, and S_lambda is of
+// full rank whenever every variance is), and (1 + 1/M) adds the variance of
+// the ensemble mean itself. The residual is r = L^{-1} (mu - y), Sigma = L L^T,
+// and the cost is r^T r + ln det Sigma (-2 ln likelihood up to d ln 2 pi).
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace sootfit::fit {
+
+struct EnsembleGaussian {
+  Eigen::VectorXd mean;        // mu
+  Eigen::MatrixXd geometric;   // (1 + 1/M) S_lambda
+  Eigen::MatrixXd covariance;  // Sigma = I + geometric
+  Eigen::MatrixXd cholesky;    // lower L, Sigma = L L^T
+  double log_det = 0.0;        // ln det Sigma
+  int members = 0;
+};
+
+// The shrinkage weight lambda for M members and d features.
+double shrinkage_weight(int members, int features);
+
+// members: one row per member (features in units of their scales), at least 2 rows.
+EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members);
+
+// r = L^{-1} (mean - measured).
+Eigen::VectorXd whitened_residual(const EnsembleGaussian& g, const Eigen::VectorXd& mean,
+                                  const Eigen::VectorXd& measured);
+
+}  // namespace sootfit::fit
