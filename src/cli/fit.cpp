@@ -34,7 +34,11 @@ int run_fit_check(const fit::FitConfig& config, const FitCommandOptions& o) {
               << " steps), " << 100.0 * c.outside_fraction << " % of the measured points beyond the model's axis, "
               << c.breaks_before_tip << " necks broken before the tip arrives\n";
   }
-  std::cout << "  budget: at most " << check.budget_runs << " forward runs (every stage's and the covariance's) on "
+  if (!check.curves.empty() && config.ensemble.enabled)
+    std::cout << "  ensemble: " << check.runs_per_evaluation
+              << " forward runs per evaluation (every member; the run above is the first member's)\n";
+  std::cout << "  budget: at most " << check.budget_runs
+            << (config.ensemble.enabled ? " evaluations" : " forward runs") << " (every stage's and the covariance's) on "
             << check.threads << " threads: at most about " << limits::describe_seconds(check.projected_seconds) << "\n";
   for (const std::string& w : check.warnings) std::cerr << "warning: " << w << "\n";
   std::cout << (check.warnings.empty() ? "  no warnings\n" : "  " + std::to_string(check.warnings.size()) + " warnings (stderr)\n");

@@ -43,12 +43,13 @@ FitCheck check_fit(const FitConfig& config, int threads) {
   const int t = threads > 0 ? threads : config.threads > 0 ? config.threads
                                                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   out.threads = t;
-  const ForwardModel model(config);
+  const ForwardModel model(config, t);
+  const int member = model.members() > 0 ? 0 : -1;  // an ensemble: its first member stands for all
   const Eigen::VectorXd theta = config.parameters.physical(config.parameters.initial_scaled());
   double run_seconds = 0.0;  // one evaluation: every curve once
   for (std::size_t k = 0; k < model.curves(); ++k) {
     const PreparedCurve& c = model.curve(k);
-    const afm::Scene scene = model.scene(k, theta);
+    const afm::Scene scene = model.scene(k, theta, member);
     const auto start = std::chrono::steady_clock::now();
     afm::Experiment experiment(scene);
     const afm::ExperimentResult run = experiment.run();
@@ -80,14 +81,19 @@ FitCheck check_fit(const FitConfig& config, int threads) {
     out.curves.push_back(check);
   }
   out.budget_runs = evaluation_budget(config);
+  // One evaluation runs every curve, or every scene group x member of an ensemble.
+  out.runs_per_evaluation = member < 0 ? static_cast<long>(model.curves())
+                                       : static_cast<long>(model.scene_groups().size() * model.members());
+  run_seconds *= static_cast<double>(out.runs_per_evaluation) / static_cast<double>(model.curves());
   double seconds = run_seconds;  // the start point
   for (const StageSpec& stage : config.pipeline) {
-    const long width = std::min<long>(t, stage_width(stage, config.parameters.size(), model.curves()));
+    const long width = std::min<long>(t, stage_width(stage, config.parameters.size(), static_cast<std::size_t>(out.runs_per_evaluation)));
     seconds += static_cast<double>(stage_budget(stage)) * run_seconds / static_cast<double>(std::max(1L, width));
   }
   if (config.covariance) {
     const long runs = 2 * static_cast<long>(config.parameters.size()) + 1;
-    seconds += static_cast<double>(runs) * run_seconds / static_cast<double>(std::min<long>(t, runs - 1));
+    seconds += static_cast<double>(runs) * run_seconds /
+               static_cast<double>(std::min<long>(t, (runs - 1) * out.runs_per_evaluation));
   }
   out.projected_seconds = seconds;
   return out;

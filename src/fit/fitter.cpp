@@ -44,8 +44,10 @@ std::function<void(const Objective&)> progress_line(const FitOptions& options, l
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const long done = o.evaluations();
     const double eta = done < budget ? elapsed / static_cast<double>(done) * static_cast<double>(budget - done) : 0.0;
-    log(std::to_string(done) + " of at most " + std::to_string(budget) + " forward runs, best chi-square " +
-        fmt(o.best().chi_square) + ", " + limits::describe_seconds(elapsed) + " elapsed, ETA at most " + limits::describe_seconds(eta));
+    const std::string unit = o.ensemble() ? " evaluations (" + std::to_string(o.runs_per_evaluation()) + " forward runs each)"
+                                          : " forward runs";
+    log(std::to_string(done) + " of at most " + std::to_string(budget) + unit +
+        (o.ensemble() ? ", best cost (chi-square + ln det Sigma) " + fmt(o.best().cost) : ", best chi-square " + fmt(o.best().chi_square)) + ", " + limits::describe_seconds(elapsed) + " elapsed, ETA at most " + limits::describe_seconds(eta));
   };
 }
 

@@ -20,7 +20,8 @@ struct CurveCheck {
 
 struct FitCheck {
   std::vector<CurveCheck> curves;
-  long budget_runs = 0;             // forward runs the pipeline and covariance may take
+  long budget_runs = 0;             // evaluations the pipeline and covariance may take
+  long runs_per_evaluation = 1;     // forward runs of each: the curves, or an ensemble's scene groups x members
   int threads = 1;
   double projected_seconds = 0.0;   // the whole fit if it spends its budget
   std::vector<std::string> warnings;
