@@ -5,6 +5,7 @@
 // about 20 ms per run) against the shipped demo curve, with members that are
 // the same particle at slightly different heights above the substrate.
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -23,6 +24,7 @@
 #include "sootfit/fit/forward_model.hpp"
 #include "sootfit/fit/likelihood.hpp"
 #include "sootfit/fit/objective.hpp"
+#include "sootfit/fit/optimizers.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
 
@@ -227,6 +229,51 @@ TEST_F(Ensemble, CostIsWhitenedChiSquarePlusLogDet) {
   const Eigen::VectorXd r = fit::whitened_residual(g, g.mean, model.scaled_measured(0));
   EXPECT_DOUBLE_EQ(e.chi_square, r.squaredNorm());
   EXPECT_DOUBLE_EQ(e.cost, r.squaredNorm() + g.log_det);
+}
+
+// A member that became unstable (its row NaN, member_failed set) is left
+// out: with min_members 2 the likelihood comes from the other two members
+// alone; with min_members 3 the evaluation has too few and fails.
+TEST_F(Ensemble, UnstableMemberIsLeftOutAboveTheMinimum) {
+  json ensemble = {{"members", {member("p100.xyz"), member("p101.xyz"), member("p103.xyz")}}, {"min_members", 2}};
+  const fit::FitConfig config = fit::read_fit_config(write_config("unstable", base_config(ensemble)));
+  const fit::ForwardModel model(config);
+  fit::Objective objective(model, 1, nullptr);
+  fit::Evaluation e = objective.compute(config.parameters.initial_scaled());
+  const Eigen::MatrixXd first_two = e.member_features[0].topRows(2);
+  e.member_failed[2] = 1;
+  e.member_features[0].row(2).setConstant(std::numeric_limits<double>::quiet_NaN());
+  const fit::WhitenedResiduals w = objective.whiten(e);
+  ASSERT_TRUE(w.enough);
+  const fit::EnsembleGaussian g = fit::ensemble_gaussian(first_two);
+  EXPECT_DOUBLE_EQ(w.log_det, g.log_det);
+  const Eigen::VectorXd r = fit::whitened_residual(g, g.mean, model.scaled_measured(0));
+  for (Eigen::Index i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(w.residuals[i], r[i]) << i;
+
+  ensemble["min_members"] = 3;
+  const fit::FitConfig strict = fit::read_fit_config(write_config("unstable_strict", base_config(ensemble)));
+  const fit::ForwardModel strict_model(strict);
+  const fit::Objective strict_objective(strict_model, 1, nullptr);
+  EXPECT_FALSE(strict_objective.whiten(e).enough);
+}
+
+// A Ceres stage on an ensemble (Sigma held at each iteration's point) ends at
+// a cost no higher than the start's, and its reported point is the lowest
+// cost (chi-square + ln det Sigma) of the history.
+TEST_F(Ensemble, CeresStageLowersTheNegativeLogLikelihood) {
+  json config = base_config({{"members", {member("p100.xyz"), member("p101.xyz"), member("p103.xyz")}}});
+  config["optimizer"] = {{"pipeline", json::array({{{"method", "ceres"}, {"max_iterations", 1}}})}, {"covariance", false}};
+  const fit::FitConfig c = fit::read_fit_config(write_config("ceres", config));
+  const fit::ForwardModel model(c);
+  fit::Objective objective(model, 2, nullptr);
+  const fit::Evaluation start = objective.evaluate(c.parameters.initial_scaled());
+  fit::StageSpec stage;
+  stage.method = "ceres";
+  stage.max_iterations = 1;
+  const fit::StageResult r = fit::run_ceres_stage(objective, stage, c.residual, start.scaled);
+  EXPECT_GT(r.evaluations, 4) << "an iteration takes the 4 difference points and a trial step";
+  EXPECT_LT(objective.best().cost, start.cost);
+  for (const fit::Evaluation& e : objective.history()) EXPECT_GE(e.cost, objective.best().cost);
 }
 
 // An ensemble fit (an NLopt stage, then the covariance with Sigma held at

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The population-recovery study (fits/population-recovery/README.md): per
+# repetition, CURVES synthetic measured curves from CURVES aggregates whose
+# seeds are not in the ensemble (1000 + 100 r + c), made at a known truth
+# (E_crit mean, A_tip) with noise; then the ensemble fit (MEMBERS generated
+# members, seeds 1..MEMBERS, probe random_top) and the naive fit (the one
+# aggregate of seed 1, probed at its highest particle) of the same curves in
+# population mode. study.md gets the coverage of both and the cost.
+#
+# Usage: fits/population-recovery/run.sh [REPS]   (default 10)
+# Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (BOBYQA
+# evaluations per fit, 12), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+exe=${SOOTFIT_BUILD_DIR:-$root/build}/sootfit
+reps=${1:-10}
+n=${N:-10}
+members=${MEMBERS:-8}
+curves=${CURVES:-10}
+evals=${EVALS:-12}
+jobs=${JOBS:-2}
+truth_mean=3e-23 truth_sd=1e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
+runs=$here/runs
+mkdir -p "$runs"
+started=$(date +%s)
+for r in $(seq 1 "$reps"); do
+  d=$runs/rep$r
+  mkdir -p "$d/aggregates" "$d/curves" "$d/ensemble" "$d/naive"
+  for c in $(seq 1 "$curves"); do
+    seed=$((1000 + 100 * r + c))
+    agg=$d/aggregates/agg_$seed.xyz
+    [ -f "$agg" ] || "$exe" aggregate -n "$n" --seed "$seed" --format xyz -o "$agg" >/dev/null
+    [ -f "$d/curves/curve_$seed.csv" ] || "$exe" synth "$here/scene.json" \
+      --set "aggregate.file=$agg" --set aggregate.format=xyz --set "aggregate.length_unit_m=$radius" \
+      --set "seed=$seed" --set "necks.e_crit.mean_J=$truth_mean" --set "necks.e_crit.stddev_J=$truth_sd" \
+      --set "hamaker.tip.A_J=$truth_tip" --noise "$noise" --seed "$seed" -o "$d/curves/curve_$seed.csv" >/dev/null
+  done
+  [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals"
+  for kind in ensemble naive; do
+    [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
+  done
+done
+python3 "$here/summary.py" "$runs" "$reps" "$truth_mean" "$truth_tip" "$(( $(date +%s) - started ))" > "$here/study.md"
+cat "$here/study.md"
