@@ -17,7 +17,7 @@ def config(ensemble):
         "curves": [{"files": "../curves/*.csv", "axis": "time", "noise_N": 1e-11}],
         "residual": {"kind": "features", "features": features},
         "parameters": {
-            "necks.e_crit.mean_J": {"initial": 1e-22, "lower": 3e-24, "upper": 3e-21, "scale": "log"},
+            "necks.e_crit.mean_J": {"initial": 3e-22, "lower": 1e-23, "upper": 1e-21, "scale": "log"},
             "hamaker.tip.A_J": {"initial": 3e-18, "lower": 1e-19, "upper": 1e-17, "scale": "log"},
         },
         "optimizer": {"pipeline": [{"method": "LN_BOBYQA", "max_evaluations": evaluations}], "covariance": True},

@@ -20,7 +20,7 @@ members=${MEMBERS:-8}
 curves=${CURVES:-10}
 evals=${EVALS:-12}
 jobs=${JOBS:-2}
-truth_mean=3e-23 truth_sd=1e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
+truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=$here/runs
 mkdir -p "$runs"
 started=$(date +%s)

@@ -86,6 +86,11 @@ double number_at(const json& document, const std::string& key, double fallback) 
   return v && v->is_number() ? v->get<double>() : fallback;
 }
 
+// The lowest centre of an aggregate touching the substrate: substrate.z_m + R.
+double resting_height(const FitConfig& config) {
+  return number_at(config.scene_document, "substrate.z_m", 0.0) + number_at(config.scene_document, "particles.radius_m", 0.0);
+}
+
 struct Paths {
   std::string aggregate, necks;  // necks "" without a deposition
 };
@@ -119,7 +124,10 @@ Paths generated_member(const FitConfig& config, std::uint64_t seed, const std::s
   const std::string generated = stem + "_generated.xyz";
   io::write_aggregate(generated, {made.positions_m}, io::AggregateFormat::Xyz, 1.0);
   CurveSceneDocument scene{config.scene_document, config.scene_override_keys};
+  // Read resting on the substrate (deposit() places it rigidly above anyway).
   scene.document["aggregate"] = aggregate_block(generated, "xyz", 1.0, json::object());
+  scene.document["aggregate"]["center_xy"] = true;
+  scene.document["aggregate"]["lowest_center_z_m"] = resting_height(config);
   scene.set_keys.push_back("aggregate");
   const afm::Scene s = read_curve_scene(config, scene);
   afm::DepositionOptions options;
@@ -148,7 +156,15 @@ EnsembleMember member_of(const FitConfig& config, const std::string& aggregate, 
   m.name = fs::path(aggregate).filename().string();
   const json* scene_block = io::find_dotted(config.scene_document, "aggregate");
   m.overrides["aggregate"] = aggregate_block(aggregate, format, unit, scene_block ? *scene_block : json::object());
-  if (!necks.empty()) m.overrides["necks.list"] = read_neck_list(necks, config.path, key + ".necks");
+  if (!necks.empty()) {
+    const json* block = io::find_dotted(config.scene_document, "necks");
+    if (block && block->is_object()) {
+      m.overrides["necks.list"] = read_neck_list(necks, config.path, key + ".necks");
+    } else if (key != "ensemble.generate") {  // a deposited member of a scene without necks has none to list
+      throw InputError(config.path, "key '" + key + ".necks'",
+                       "the scene has no \"necks\" block (spring constants) for the listed necks to use");
+    }
+  }
   if (seed) m.overrides["seed"] = *seed;
   return m;
 }
@@ -221,8 +237,7 @@ std::vector<EnsembleMember> build_ensemble(const FitConfig& config, int threads,
       members.back().name = "seed " + std::to_string(seeds[i]);
       if (!e.deposit) {  // placed with its lowest sphere on the substrate, not settled
         members.back().overrides["aggregate"]["center_xy"] = true;
-        members.back().overrides["aggregate"]["lowest_center_z_m"] =
-            number_at(config.scene_document, "substrate.z_m", 0.0) + number_at(config.scene_document, "particles.radius_m", 0.0);
+        members.back().overrides["aggregate"]["lowest_center_z_m"] = resting_height(config);
       }
       probes.push_back(e.probe);
     }

@@ -370,6 +370,23 @@ TEST_F(Ensemble, GeneratedMembersAreCachedByRecipe) {
   EXPECT_NE(fit::ensemble_cache_folder(other), folder.string());
 }
 
+// A deposited recipe runs `sootfit deposit`'s code on the generated
+// aggregate; one that cannot come to rest within max_time_s (here 20 steps
+// of 5e-14 s) stops before any fit run with an error naming ensemble.deposit.
+TEST_F(Ensemble, DepositThatDoesNotSettleNamesTheKey) {
+  json config = base_config({{"generate", {{"n", 3}, {"seeds", {1, 2}}}},
+                             {"deposit", {{"max_time_s", 1e-12}, {"rest_steps", 10}}}});
+  config["scene_overrides"]["protocol.final_height_m"] = 3e-7;
+  const fit::FitConfig c = fit::read_fit_config(write_config("deposit", config));
+  try {
+    fit::build_ensemble(c, 1);
+    ADD_FAILURE() << "a deposition of 20 steps came to rest";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(contains(e.what(), "ensemble.deposit")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "did not come to rest")) << e.what();
+  }
+}
+
 // Population mode: "files" names every matching curve; no match is an error naming the key.
 TEST_F(Ensemble, FilesPatternExpandsToEveryCurve) {
   fs::create_directories(dir_ / "population" / "curves");
