@@ -27,14 +27,25 @@ started=$(date +%s)
 for r in $(seq 1 "$reps"); do
   d=$runs/rep$r
   mkdir -p "$d/aggregates" "$d/curves" "$d/ensemble" "$d/naive"
-  for c in $(seq 1 "$curves"); do
-    seed=$((1000 + 100 * r + c))
+  # Seeds 1000 + 100 r + 1, 2, ...; an aggregate whose synthetic run is
+  # unstable (exit code 3) is skipped and listed in unstable.txt.
+  made=$(find "$d/curves" -name '*.csv' | wc -l)
+  seed=$((1000 + 100 * r))
+  while [ "$made" -lt "$curves" ]; do
+    seed=$((seed + 1))
     agg=$d/aggregates/agg_$seed.xyz
+    [ ! -f "$d/curves/curve_$seed.csv" ] || continue
+    grep -qx "$seed" "$d/unstable.txt" 2>/dev/null && continue
     [ -f "$agg" ] || "$exe" aggregate -n "$n" --seed "$seed" --format xyz -o "$agg" >/dev/null
-    [ -f "$d/curves/curve_$seed.csv" ] || "$exe" synth "$here/scene.json" \
+    if "$exe" synth "$here/scene.json" \
       --set "aggregate.file=$agg" --set aggregate.format=xyz --set "aggregate.length_unit_m=$radius" \
       --set "seed=$seed" --set "necks.e_crit.mean_J=$truth_mean" --set "necks.e_crit.stddev_J=$truth_sd" \
-      --set "hamaker.tip.A_J=$truth_tip" --noise "$noise" --seed "$seed" -o "$d/curves/curve_$seed.csv" >/dev/null
+      --set "hamaker.tip.A_J=$truth_tip" --noise "$noise" --seed "$seed" -o "$d/curves/curve_$seed.csv" >/dev/null 2>"$d/synth.err"; then
+      made=$((made + 1))
+    else
+      echo "$seed" >> "$d/unstable.txt"
+      rm -f "$d/curves/curve_$seed.csv"
+    fi
   done
   [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
   python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals"

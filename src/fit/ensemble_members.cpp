@@ -191,9 +191,9 @@ std::string ensemble_cache_folder(const FitConfig& config) {
   return (fs::path(config.dir) / "ensemble_cache" / recipe_hash(config.ensemble.recipe.dump())).string();
 }
 
-int resolve_probe(const ProbeSpec& probe, const std::vector<double>& z, double radius_m, std::uint64_t seed,
+int resolve_probe(const ProbeSpec& probe, const std::vector<Eigen::Vector3d>& x, double radius_m, std::uint64_t seed,
                   const std::string& file, const std::string& member) {
-  const int n = static_cast<int>(z.size());
+  const int n = static_cast<int>(x.size());
   if (probe.kind == ProbeSpec::Kind::Index) {
     if (probe.index >= n)
       throw InputError(file, "key '" + probe.key + "'",
@@ -201,11 +201,26 @@ int resolve_probe(const ProbeSpec& probe, const std::vector<double>& z, double r
                            std::to_string(n) + " particles (indices 0 to " + std::to_string(n - 1) + ")");
     return probe.index;
   }
-  const int top = static_cast<int>(std::max_element(z.begin(), z.end()) - z.begin());
+  int top = 0;
+  for (int i = 1; i < n; ++i) {
+    if (x[static_cast<std::size_t>(i)].z() > x[static_cast<std::size_t>(top)].z()) top = i;
+  }
   if (probe.kind == ProbeSpec::Kind::Highest) return top;
+  // Within 2R of the top, and reachable from above (no higher particle
+  // within 2R in x-y, as the scene reader's "auto" probe), so that the tip
+  // starting above it does not start inside another particle.
+  const auto covered = [&](int i) {
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Vector3d& a = x[static_cast<std::size_t>(i)];
+      const Eigen::Vector3d& b = x[static_cast<std::size_t>(j)];
+      if (j != i && b.z() > a.z() && (b - a).head<2>().norm() < 2.0 * radius_m) return true;
+    }
+    return false;
+  };
   std::vector<int> near_top;
   for (int i = 0; i < n; ++i) {
-    if (z[static_cast<std::size_t>(i)] >= z[static_cast<std::size_t>(top)] - 2.0 * radius_m) near_top.push_back(i);
+    if (x[static_cast<std::size_t>(i)].z() >= x[static_cast<std::size_t>(top)].z() - 2.0 * radius_m && !covered(i))
+      near_top.push_back(i);
   }
   Random rng(seed);
   return near_top[static_cast<std::size_t>(rng.below(near_top.size()))];
@@ -254,11 +269,10 @@ std::vector<EnsembleMember> build_ensemble(const FitConfig& config, int threads,
     apply_member(scene.document, scene.set_keys, members[i], config.path);
     io::set_dotted(scene.document, "protocol.probe_particle", 0, config.path);
     const afm::Scene s = read_curve_scene(config, scene);
-    std::vector<double> z;
-    for (const auto& x : s.dem.positions_m) z.push_back(x.z());
+    const std::vector<Eigen::Vector3d> x(s.dem.positions_m.begin(), s.dem.positions_m.end());
     const std::uint64_t seed = e.probe_seed * 1000003ULL + i;
-    members[i].probe_particle = resolve_probe(probes[i], z, s.dem.particles.radius_m, seed, config.path, members[i].name);
-    members[i].particles = z.size();
+    members[i].probe_particle = resolve_probe(probes[i], x, s.dem.particles.radius_m, seed, config.path, members[i].name);
+    members[i].particles = x.size();
     members[i].overrides["protocol.probe_particle"] = members[i].probe_particle;
   }
   return members;

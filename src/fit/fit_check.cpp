@@ -81,9 +81,9 @@ FitCheck check_fit(const FitConfig& config, int threads) {
     out.curves.push_back(check);
   }
   out.budget_runs = evaluation_budget(config);
-  // One evaluation runs every curve, or every scene group x member of an ensemble.
-  out.runs_per_evaluation = member < 0 ? static_cast<long>(model.curves())
-                                       : static_cast<long>(model.scene_groups().size() * model.members());
+  // One evaluation runs every scene group (curves with the same scene share a run), times an ensemble's members.
+  out.runs_per_evaluation =
+      static_cast<long>(model.scene_groups().size() * std::max<std::size_t>(1, model.members()));
   run_seconds *= static_cast<double>(out.runs_per_evaluation) / static_cast<double>(model.curves());
   double seconds = run_seconds;  // the start point
   for (const StageSpec& stage : config.pipeline) {

@@ -57,35 +57,46 @@ constexpr double kFailedResidual = 1e6;
 
 }  // namespace
 
+// Every (point, scene group) is one task: the curves of a group share one
+// simulation (their scenes are the same), each compared on its own axis.
 std::vector<Evaluation> Objective::run_points(const std::vector<Eigen::VectorXd>& points, int threads) const {
   if (ensemble()) return run_ensemble_points(points, threads);
-  const std::size_t n_curves = model_.curves();
+  const auto& groups = model_.scene_groups();
+  const std::size_t n_groups = groups.size();
   std::vector<Evaluation> out(points.size());
-  std::vector<char> failed(points.size() * n_curves, 0);
-  std::vector<char> interrupted(points.size() * n_curves, 0);
+  std::vector<char> failed(points.size() * n_groups, 0);
+  std::vector<char> interrupted(points.size() * n_groups, 0);
   for (std::size_t p = 0; p < points.size(); ++p) {
     out[p].scaled = points[p];
     out[p].residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
   }
   const ParameterSet& params = model_.parameters();
-  parallel_for(points.size() * n_curves, threads, [&](std::size_t task) {
-    const std::size_t p = task / n_curves, k = task % n_curves;
-    const Eigen::Index n = static_cast<Eigen::Index>(model_.residual_count(k));
+  parallel_for(points.size() * n_groups, threads, [&](std::size_t task) {
+    const std::size_t p = task / n_groups, g = task % n_groups;
+    const Eigen::VectorXd theta = params.physical(points[p]);
+    const auto fill = [&](double value) {
+      for (std::size_t k : groups[g])
+        out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k)))
+            .setConstant(value);
+    };
     try {
-      const ModelCurve curve = model_.simulate(k, params.physical(points[p]), stop_);
-      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n) = model_.residuals(k, curve);
+      const afm::ExperimentResult run = model_.run(groups[g].front(), theta, -1, stop_);
+      for (std::size_t k : groups[g]) {
+        out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k))) =
+            model_.residuals(k, model_.model_curve(k, theta, run));
+      }
     } catch (const Interrupted&) {
-      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      fill(kFailedResidual);
       interrupted[task] = 1;
     } catch (const InstabilityError&) {
-      out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), n).setConstant(kFailedResidual);
+      fill(kFailedResidual);
       failed[task] = 1;
     }
   });
   for (std::size_t p = 0; p < points.size(); ++p) {
-    for (std::size_t k = 0; k < n_curves; ++k) {
-      out[p].failed = out[p].failed || failed[p * n_curves + k];
-      out[p].interrupted = out[p].interrupted || interrupted[p * n_curves + k];
+    for (std::size_t g = 0; g < n_groups; ++g) {
+      out[p].failed = out[p].failed || failed[p * n_groups + g];
+      out[p].interrupted = out[p].interrupted || interrupted[p * n_groups + g];
     }
     finish(out[p]);
   }
@@ -179,7 +190,7 @@ void Objective::finish(Evaluation& e) const {
 }
 
 long Objective::runs_per_evaluation() const {
-  return ensemble() ? static_cast<long>(model_.scene_groups().size() * model_.members()) : static_cast<long>(model_.curves());
+  return static_cast<long>(model_.scene_groups().size() * std::max<std::size_t>(1, model_.members()));
 }
 
 std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& points) {

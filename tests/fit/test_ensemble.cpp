@@ -118,11 +118,13 @@ TEST(EnsembleFeatures, DropQuantilesLargestDropAndRuptureDensity) {
   EXPECT_DOUBLE_EQ(fit::quantile({4.0, 1.0, 2.0, 3.0}, 0.5), 2.5);
 }
 
-// Centres at z = 0, 5, 3, 4.5 (R = 1): the highest is 1; within 2R of the top
-// (z >= 3) are 1, 2 and 3, and random_top picks one of them, the same for the
-// same seed; index 7 is outside the 4 particles and the error names the key.
+// Centres at z = 0, 5, 3, 4.5 and 4 (R = 1; x = 0, 10, 20, 30 and 30.5): the
+// highest is 1; within 2R of the top (z >= 3) are 1, 2, 3 and 4, but 4 lies
+// below 3 within 2R in x-y (covered, the tip cannot reach it), so random_top
+// picks one of 1, 2 and 3, the same for the same seed; index 7 is outside
+// the 5 particles and the error names the key.
 TEST(EnsembleProbe, HighestRandomTopAndIndex) {
-  const std::vector<double> z = {0.0, 5.0, 3.0, 4.5};
+  const std::vector<Eigen::Vector3d> z = {{0, 0, 0}, {10, 0, 5}, {20, 0, 3}, {30, 0, 4.5}, {30.5, 0, 4}};
   fit::ProbeSpec highest;
   EXPECT_EQ(fit::resolve_probe(highest, z, 1.0, 1, "f.json", "m"), 1);
   fit::ProbeSpec top{fit::ProbeSpec::Kind::RandomTop, 0, "ensemble.probe"};
@@ -136,7 +138,7 @@ TEST(EnsembleProbe, HighestRandomTopAndIndex) {
   fit::ProbeSpec index{fit::ProbeSpec::Kind::Index, 7, "ensemble.members.0.probe"};
   try {
     fit::resolve_probe(index, z, 1.0, 1, "f.json", "m");
-    ADD_FAILURE() << "index 7 of 4 particles was accepted";
+    ADD_FAILURE() << "index 7 of 5 particles was accepted";
   } catch (const InputError& e) {
     EXPECT_TRUE(contains(e.what(), "ensemble.members.0.probe")) << e.what();
   }

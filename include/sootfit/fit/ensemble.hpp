@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "sootfit/io/json_object.hpp"
@@ -100,11 +101,12 @@ void apply_member(nlohmann::json& document, std::vector<std::string>& set_keys, 
 // The cache folder of the generated members of `config`.
 std::string ensemble_cache_folder(const FitConfig& config);
 
-// The particle the probe picks among centres z (heights of the centres, the
-// scene's frame) for particles of radius R: the highest, a seeded one of those
-// within 2R of the top (z >= max z - 2R), or the index (InputError naming
-// probe.key when it is outside [0, N-1]; `file` names the configuration).
-int resolve_probe(const ProbeSpec& probe, const std::vector<double>& z, double radius_m, std::uint64_t seed,
+// The particle the probe picks among the centres x (the scene's frame) of
+// particles of radius R: the highest, a seeded one of those within 2R of the
+// top (z >= max z - 2R) that no higher particle covers (within 2R in x-y),
+// or the index (InputError naming probe.key when it is outside [0, N-1];
+// `file` names the configuration).
+int resolve_probe(const ProbeSpec& probe, const std::vector<Eigen::Vector3d>& x, double radius_m, std::uint64_t seed,
                   const std::string& file, const std::string& member);
 
 }  // namespace sootfit::fit

@@ -43,7 +43,7 @@ struct FitStatistics {
   std::string method;          // the pipeline, e.g. "GN_DIRECT_L -> ceres"
   std::string residual;        // "pointwise" or "features"
   long n_evaluations = 0;      // evaluations of the objective (points)
-  long n_forward_runs = 0;     // simulations they took: per evaluation every curve (an ensemble: every scene group x member)
+  long n_forward_runs = 0;     // simulations they took: per evaluation every scene group (curves with equal scene_overrides share one), times an ensemble's members
   long n_data = 0;
   long n_variables = 0;
   double chi_square = kUnknown;
