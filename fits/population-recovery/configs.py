@@ -1,10 +1,12 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N EVALUATIONS"""
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS"""
 import json
 import os
 import sys
+
+from highest import highest
 
 study, rep, members, n, evaluations = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
@@ -17,19 +19,21 @@ def config(ensemble):
         "curves": [{"files": "../curves/*.csv", "axis": "time", "noise_N": 1e-11}],
         "residual": {"kind": "features", "features": features},
         "parameters": {
-            "necks.e_crit.mean_J": {"initial": 3e-22, "lower": 1e-23, "upper": 1e-21, "scale": "log"},
-            "hamaker.tip.A_J": {"initial": 3e-18, "lower": 1e-19, "upper": 1e-17, "scale": "log"},
+            "necks.e_crit.mean_J": {"initial": 3e-22, "lower": 2e-23, "upper": 2e-21, "scale": "log"},
+            "hamaker.tip.A_J": {"initial": 3e-18, "lower": 2e-19, "upper": 2e-17, "scale": "log"},
         },
-        "optimizer": {"pipeline": [{"method": "LN_BOBYQA", "max_evaluations": evaluations}], "covariance": True},
+        # A coarse global search of the box, then a local refinement.
+        "optimizer": {"pipeline": [{"method": "GN_DIRECT_L", "max_evaluations": evaluations},
+                                   {"method": "LN_BOBYQA", "max_evaluations": 10}], "covariance": True},
     }
     if ensemble:
         c["ensemble"] = {"generate": {"n": n, "df": 1.8, "kf": 1.3, "seeds": list(range(1, members + 1))},
-                         "probe": "random_top"}
+                         "probe": "highest"}
         c["optimizer"]["scale_covariance"] = False  # Sigma models the scatter of the curves
     else:
         # The naive fit: the ensemble's first aggregate alone, as a user with one guessed geometry would fit.
         c["scene_overrides"] = {"aggregate.file": os.path.join(rep, "naive", "seed1.xyz"), "aggregate.format": "xyz",
-                                "aggregate.length_unit_m": 1.4e-8}
+                                "aggregate.length_unit_m": 1.4e-8, "protocol.probe_particle": highest(os.path.join(rep, "naive", "seed1.xyz"))}
     return c
 
 

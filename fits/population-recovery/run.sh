@@ -3,13 +3,14 @@
 # repetition, CURVES synthetic measured curves from CURVES aggregates whose
 # seeds are not in the ensemble (1000 + 100 r + c), made at a known truth
 # (E_crit mean, A_tip) with noise; then the ensemble fit (MEMBERS generated
-# members, seeds 1..MEMBERS, probe random_top) and the naive fit (the one
+# members, seeds 1..MEMBERS, probe highest, the rule of the synthetic
+# curves) and the naive fit (the one
 # aggregate of seed 1, probed at its highest particle) of the same curves in
 # population mode. study.md gets the coverage of both and the cost.
 #
 # Usage: fits/population-recovery/run.sh [REPS]   (default 10)
-# Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (BOBYQA
-# evaluations per fit, 12), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
+# Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (GN_DIRECT_L
+# evaluations per fit before 10 of LN_BOBYQA, 15), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -18,7 +19,7 @@ reps=${1:-10}
 n=${N:-10}
 members=${MEMBERS:-8}
 curves=${CURVES:-10}
-evals=${EVALS:-12}
+evals=${EVALS:-15}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=$here/runs
@@ -39,6 +40,7 @@ for r in $(seq 1 "$reps"); do
     [ -f "$agg" ] || "$exe" aggregate -n "$n" --seed "$seed" --format xyz -o "$agg" >/dev/null
     if "$exe" synth "$here/scene.json" \
       --set "aggregate.file=$agg" --set aggregate.format=xyz --set "aggregate.length_unit_m=$radius" \
+      --set "protocol.probe_particle=$(python3 "$here/highest.py" "$agg")" \
       --set "seed=$seed" --set "necks.e_crit.mean_J=$truth_mean" --set "necks.e_crit.stddev_J=$truth_sd" \
       --set "hamaker.tip.A_J=$truth_tip" --noise "$noise" --seed "$seed" -o "$d/curves/curve_$seed.csv" >/dev/null 2>"$d/synth.err"; then
       made=$((made + 1))
