@@ -76,8 +76,8 @@ GenerateSpec read_generate(const JsonObject& g) {
   return s;
 }
 
-DepositSpec read_deposit(const JsonObject& d) {
-  DepositSpec s;
+afm::DepositionOptions read_deposit(const JsonObject& d) {
+  afm::DepositionOptions s;
   s.speed_m_s = d.number_or("speed_m_s", s.speed_m_s, Range::non_negative());
   s.start_gap_R = d.number_or("start_gap_R", s.start_gap_R, Range::non_negative());
   s.ke_per_particle_J = d.number_or("ke_per_particle_J", s.ke_per_particle_J, Range::positive());

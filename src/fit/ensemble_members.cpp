@@ -130,14 +130,8 @@ Paths generated_member(const FitConfig& config, std::uint64_t seed, const std::s
   scene.document["aggregate"]["lowest_center_z_m"] = resting_height(config);
   scene.set_keys.push_back("aggregate");
   const afm::Scene s = read_curve_scene(config, scene);
-  afm::DepositionOptions options;
+  afm::DepositionOptions options = *e.deposit;
   options.rotation_seed = seed;
-  options.speed_m_s = e.deposit->speed_m_s;
-  options.start_gap_R = e.deposit->start_gap_R;
-  options.ke_per_particle_J = e.deposit->ke_per_particle_J;
-  options.rest_steps = e.deposit->rest_steps;
-  options.rest_displacement_m = e.deposit->rest_displacement_m;
-  options.max_time_s = e.deposit->max_time_s;
   const afm::DepositionResult d = afm::deposit(s, options);
   if (!d.came_to_rest)
     throw InputError(config.path, "key 'ensemble.deposit'",

@@ -266,24 +266,26 @@ ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, c
   return model_curve(k, theta, run(k, theta, member, stop));
 }
 
-Eigen::VectorXd ForwardModel::scaled_features(std::size_t k, const ModelCurve& model) const {
-  const PreparedCurve& c = curves_[k];
-  Eigen::VectorXd f(static_cast<Eigen::Index>(c.residual_features.size()));
+namespace {
+
+// A curve's residual features from `values`, each in units of its scale.
+Eigen::VectorXd in_feature_scales(const PreparedCurve& c, const std::map<std::string, double>& values) {
+  Eigen::VectorXd out(static_cast<Eigen::Index>(c.residual_features.size()));
   for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
     const std::string& name = c.residual_features[i];
-    f[static_cast<Eigen::Index>(i)] = model.features.at(name) / c.feature_sigma.at(name);
+    out[static_cast<Eigen::Index>(i)] = values.at(name) / c.feature_sigma.at(name);
   }
-  return f;
+  return out;
+}
+
+}  // namespace
+
+Eigen::VectorXd ForwardModel::scaled_features(std::size_t k, const ModelCurve& model) const {
+  return in_feature_scales(curves_[k], model.features);
 }
 
 Eigen::VectorXd ForwardModel::scaled_measured(std::size_t k) const {
-  const PreparedCurve& c = curves_[k];
-  Eigen::VectorXd y(static_cast<Eigen::Index>(c.residual_features.size()));
-  for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
-    const std::string& name = c.residual_features[i];
-    y[static_cast<Eigen::Index>(i)] = c.features.at(name) / c.feature_sigma.at(name);
-  }
-  return y;
+  return in_feature_scales(curves_[k], curves_[k].features);
 }
 
 ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const {

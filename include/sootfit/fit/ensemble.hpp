@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "sootfit/afm/deposition.hpp"
 #include "sootfit/io/json_object.hpp"
 
 namespace sootfit::fit {
@@ -39,16 +40,6 @@ struct MemberFileSpec {
   std::string key;             // "ensemble.members.<k>"
 };
 
-// The deposition of generated members (ensemble.deposit), as `sootfit deposit`.
-struct DepositSpec {
-  double speed_m_s = 1.0;
-  double start_gap_R = 0.1;
-  double ke_per_particle_J = 1e-22;
-  std::uint64_t rest_steps = 200000;
-  double rest_displacement_m = 1e-11;
-  double max_time_s = 2e-6;
-};
-
 // Generated members (ensemble.generate): one aggregate per seed.
 struct GenerateSpec {
   int n = 0;
@@ -61,7 +52,7 @@ struct EnsembleSpec {
   bool enabled = false;
   std::vector<MemberFileSpec> files;      // listed members, or
   std::optional<GenerateSpec> generate;   // generated ones
-  std::optional<DepositSpec> deposit;     // only with generate
+  std::optional<afm::DepositionOptions> deposit;  // as `sootfit deposit`; the rotation seed is the member's     // only with generate
   ProbeSpec probe;                        // the default probe (ensemble.probe)
   std::uint64_t probe_seed = 1;           // random_top's seed, with the member's index
   int min_members = 0;                    // the fewest members an evaluation may keep
