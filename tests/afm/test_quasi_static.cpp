@@ -174,6 +174,9 @@ TEST(QuasiStaticInput, StepsAndToleranceMustBePositiveAndOrdered) {
   EXPECT_NE(order.find("protocol.min_step_m"), std::string::npos);
   EXPECT_NE(order.find("at most step_m"), std::string::npos);
   EXPECT_NE(error_of({"protocol.force_tolerance_N=0"}).find("protocol.force_tolerance_N"), std::string::npos);
+  const std::string scaling = error_of({"protocol.mass_scaling=1"});
+  EXPECT_NE(scaling.find("protocol.mass_scaling"), std::string::npos) << scaling;
+  EXPECT_NE(scaling.find("true or false"), std::string::npos) << scaling;
 }
 
 TEST(QuasiStaticInput, KeysThatDoNotApplyAreUnknownAndTheDwellIsBounded) {
