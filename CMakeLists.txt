@@ -78,6 +78,20 @@ target_compile_options(sootfit PRIVATE ${SOOTFIT_WARNINGS})
 target_link_libraries(sootfit PRIVATE sootfit_lib CLI11::CLI11)
 target_compile_definitions(sootfit PRIVATE SOOTFIT_VERSION="${PROJECT_VERSION}")
 
+# Forward runs farmed out over MPI ranks (mpirun -n K sootfit fit ...): on
+# when Open MPI (libopenmpi-dev) is found; without it the program is the same
+# but for that.
+find_package(MPI COMPONENTS CXX QUIET)
+option(SOOTFIT_MPI "Farm forward runs out over MPI ranks (needs libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(SOOTFIT_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "SOOTFIT_MPI needs MPI: install the Debian package 'libopenmpi-dev' (or run tools/setup.sh)")
+  endif()
+  target_sources(sootfit PRIVATE ${CMAKE_SOURCE_DIR}/src/mpi/mpi_runs.cpp)
+  target_link_libraries(sootfit PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(sootfit PRIVATE SOOTFIT_MPI)
+endif()
+
 # Tests: one GoogleTest binary, every test registered with CTest.
 enable_testing()
 include(GoogleTest)
@@ -89,6 +103,17 @@ target_link_libraries(sootfit_tests PRIVATE sootfit_lib GTest::gtest GTest::gtes
 target_compile_definitions(sootfit_tests PRIVATE
   SOOTFIT_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
   SOOTFIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  SOOTFIT_EXE="$<TARGET_FILE:sootfit>")
+  SOOTFIT_EXE="$<TARGET_FILE:sootfit>"
+  SOOTFIT_MPI_BUILT=$<BOOL:${SOOTFIT_MPI}>)
 add_dependencies(sootfit_tests sootfit)
 gtest_discover_tests(sootfit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# MPI: the demo fit under mpirun (tests/mpi/test_mpi.sh).
+if(SOOTFIT_MPI)
+  foreach(case same-report dead-rank)
+    add_test(NAME Mpi.${case}
+             COMMAND bash ${CMAKE_SOURCE_DIR}/tests/mpi/test_mpi.sh ${case} $<TARGET_FILE:sootfit>
+                     ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/mpi_test_${case})
+    set_tests_properties(Mpi.${case} PROPERTIES TIMEOUT 600)
+  endforeach()
+endif()

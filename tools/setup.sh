@@ -9,6 +9,7 @@ packages=(
   libhdf5-dev libgtest-dev libgmock-dev
   nlohmann-json3-dev libcli11-dev
   libzip-dev                            # JPK .jpk-force archives
+  libopenmpi-dev openmpi-bin            # mpirun -n K sootfit fit: forward runs over MPI ranks
   gnuplot-nox python3
   clang-14 libclang-rt-14-dev llvm-14   # tools/fuzz.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
 )

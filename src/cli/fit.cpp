@@ -21,6 +21,7 @@ struct FitCommandOptions {
   int threads = 0;
   bool quiet = false;
   bool check = false;
+  bool no_cache = false;
   std::optional<double> spring_constant_N_m, sensitivity_m_V;  // for every instrument curve
 };
 
@@ -67,6 +68,7 @@ int run_fit_command(const FitCommandOptions& o) {
   fit::FitOptions options;
   options.threads = o.threads;
   options.stop = &stop_requested();
+  if (!o.no_cache) options.cache_folder = (std::filesystem::path(dir) / "cache").string();
   if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "fit: " << line << "\n"; };
   const fit::FitResult result = fit::run_fit(config, options);
   const fit::ReportPaths paths = fit::write_fit_report(dir, result);
@@ -109,6 +111,9 @@ Command add_fit(CLI::App& app) {
   sub->add_flag("--check", o->check,
                 "Read everything, run one forward run per curve, print the cost, the projected time of the whole fit "
                 "and warnings (axis range, necks breaking before the tip arrives, E_crit bounds); no report");
+  sub->add_flag("--no-cache", o->no_cache,
+                "Do not read or write the evaluation cache (FOLDER/cache: every finished forward run, so that a fit "
+                "run again after an interruption or a kill resumes where it stopped)");
   sub->add_option("--spring-constant", o->spring_constant_N_m, "Spring constant of every instrument curve, N/m (instead of the file's)");
   sub->add_option("--sensitivity", o->sensitivity_m_V, "Sensitivity of every instrument curve, m/V (instead of the file's)");
   sub->footer(

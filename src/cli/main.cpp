@@ -3,12 +3,25 @@
 #include <hdf5.h>
 
 #include <iostream>
+#include <optional>
 #include <vector>
 
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
+#ifdef SOOTFIT_MPI
+#include "sootfit/mpi/mpi_runs.hpp"
+#endif
 
 int main(int argc, char** argv) {
+#ifdef SOOTFIT_MPI
+  // Under mpirun: rank 0 runs the command below and farms its forward runs
+  // out to the others, which serve runs until it ends (mpi_runs.hpp).
+  std::optional<sootfit::mpi::Session> mpi;
+  if (sootfit::mpi::launched_by_mpirun()) {
+    mpi.emplace(argc, argv, &sootfit::cli::stop_requested());
+    if (mpi->rank() > 0) return mpi->serve();
+  }
+#endif
   // First: a SIGINT or SIGTERM from now on ends the run with 130 (commands.hpp).
   sootfit::cli::install_stop_handlers();
   // The HDF5 writers close every file themselves. Without this, HDF5 closes

@@ -265,14 +265,14 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     if (options.log) options.log(line);
   };
   const int threads = options.threads > 0 ? options.threads : config.threads;
-  const ForwardModel model(config, threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())),
-                           options.log);
+  const ForwardModel model(config, threads > 0 ? threads : default_threads(), options.log);
   for (std::size_t k = 0; k < model.curves(); ++k) {
     const PreparedCurve& c = model.curve(k);
     log("curve " + c.spec.file + ": " + std::to_string(c.axis.size()) + " points, noise " + fmt(c.sigma_N) + " N" +
         (c.sigma_estimated ? " (estimated)" : " (given)"));
   }
-  Objective objective(model, threads, options.stop);
+  Objective objective(model, threads, options.stop, options.cache_folder);
+  if (objective.cache()) log("evaluation cache: " + objective.cache()->folder());
   objective.on_batch(progress_line(options, evaluation_budget(config), start_time));
   Eigen::VectorXd u = config.parameters.initial_scaled();
   check_ensemble_start(objective, objective.evaluate(u));
@@ -380,7 +380,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   for (std::size_t k = 0; k < model.curves(); ++k) out.best_scenes.push_back(best_scene(model, k, theta));
   for (std::size_t k = 0; k < model.curves() && !interrupted; ++k) {
     try {
-      const ModelCurve m = model.simulate(k, theta, nullptr, model.members() > 0 ? 0 : -1);
+      const ModelCurve m = objective.simulate(k, theta, model.members() > 0 ? 0 : -1);
       out.curves.push_back(model.comparison(k, m));
       if (const std::string w = axis_range_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
       if (const std::string w = unrelaxed_warning(model.curve(k), m); !w.empty()) out.warnings.push_back(w);
@@ -402,6 +402,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   }
   s.n_evaluations = objective.evaluations();
   s.n_forward_runs = objective.evaluations() * objective.runs_per_evaluation();
+  s.n_cached_runs = objective.run_counts().cached;
   s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
 
   add_warnings(out, objective);

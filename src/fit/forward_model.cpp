@@ -238,27 +238,39 @@ afm::Scene read_curve_scene(const FitConfig& config, const CurveSceneDocument& s
   return io::read_scene_json(scene.document, config.scene_path, config.scene_text, scene.set_keys, "set by " + config.path);
 }
 
-afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta, int member) const {
+RunRequest ForwardModel::request(std::size_t k, const Eigen::VectorXd& theta, int member) const {
   CurveSceneDocument document = curve_scene_document(config_, k, theta);
   if (member >= 0) apply_member(document.document, document.set_keys, members_[static_cast<std::size_t>(member)], config_.path);
-  afm::Scene s = read_curve_scene(config_, document);
-  if (!s.tip) throw InputError(config_.scene_path, "tip", "a fitted scene needs a tip and a protocol");
-  if (s.quasi_static && curves_[k].spec.axis == AxisMapping::Time) {
-    throw InputError(config_.path, "curve " + curves_[k].spec.file,
-                     "the scene's quasi-static protocol has no time axis: map the curve on \"axis\": \"displacement\"");
-  }
-  return s;
+  RunRequest r;
+  r.scene_path = config_.scene_path;
+  r.scene_text = config_.scene_text;
+  r.set_by = "set by " + config_.path;
+  r.document = std::move(document.document);
+  r.set_keys = std::move(document.set_keys);
+  r.time_axis = curves_[k].spec.axis == AxisMapping::Time;
+  r.fit_path = config_.path;
+  r.curve_file = curves_[k].spec.file;
+  std::ostringstream label;
+  label.precision(6);
+  label << "curve " << curves_[k].spec.file;
+  if (member >= 0) label << ", member " << members_[static_cast<std::size_t>(member)].name;
+  label << " at";
+  for (std::size_t p = 0; p < config_.parameters.size(); ++p)
+    label << (p ? ", " : " ") << config_.parameters.parameters[p].name << " = " << theta[static_cast<Eigen::Index>(p)];
+  r.label = label.str();
+  return r;
+}
+
+afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta, int member) const {
+  return request_scene(request(k, theta, member));
 }
 
 afm::ExperimentResult ForwardModel::run(std::size_t k, const Eigen::VectorXd& theta, int member,
                                         const std::atomic<bool>* stop) const {
-  const afm::Scene s = scene(k, theta, member);
-  afm::Experiment experiment(s);
-  afm::RunOptions options;
-  options.stop = stop;
-  afm::ExperimentResult result = experiment.run(options);
-  if (!result.complete) throw Interrupted();
-  return result;
+  RunOutcome outcome = execute(request(k, theta, member), stop);
+  outcome.rethrow();
+  if (outcome.status == RunStatus::Interrupted) throw Interrupted();
+  return std::move(outcome.result);
 }
 
 ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop,

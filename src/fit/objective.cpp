@@ -14,40 +14,13 @@
 
 namespace sootfit::fit {
 
-void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& task) {
-  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(std::max(threads, 1)));
-  if (workers <= 1) {
-    for (std::size_t i = 0; i < n; ++i) task(i);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  std::vector<std::thread> pool;
-  for (std::size_t w = 0; w < workers; ++w) {
-    pool.emplace_back([&]() {
-      for (std::size_t i = next++; i < n; i = next++) {
-        try {
-          task(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (!error) error = std::current_exception();
-        }
-      }
-    });
-  }
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
-
-Objective::Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop)
-    : model_(model),
-      threads_(threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))),
-      stop_(stop) {
+Objective::Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop, const std::string& cache_folder)
+    : model_(model), pool_(threads, cache_folder), stop_(stop) {
   for (std::size_t k = 0; k < model.curves(); ++k) {
     offsets_.push_back(n_residuals_);
     n_residuals_ += model.residual_count(k);
   }
+  slot_seconds_.assign(model.scene_groups().size() * std::max<std::size_t>(1, model.members()), 0.0);
 }
 
 namespace {
@@ -57,90 +30,87 @@ constexpr double kFailedResidual = 1e6;
 
 }  // namespace
 
-// Every (point, scene group) is one task: the curves of a group share one
-// simulation (their scenes are the same), each compared on its own axis.
-std::vector<Evaluation> Objective::run_points(const std::vector<Eigen::VectorXd>& points, int threads) const {
-  if (ensemble()) return run_ensemble_points(points, threads);
+// The runs of a batch: every (point, scene group, member) is one request,
+// task t = (p * groups + g) * members + m (members = 1 without an ensemble);
+// each run serves the curves of its group.
+std::vector<RunOutcome> Objective::run_batch(const std::vector<Eigen::VectorXd>& points) const {
+  const auto& groups = model_.scene_groups();
+  const std::size_t n_groups = groups.size(), n_members = std::max<std::size_t>(1, model_.members());
+  const std::size_t per_point = n_groups * n_members;
+  std::vector<RunRequest> requests;
+  std::vector<double> cost;
+  for (std::size_t t = 0; t < points.size() * per_point; ++t) {
+    const std::size_t p = t / per_point, g = (t / n_members) % n_groups, m = t % n_members;
+    requests.push_back(model_.request(groups[g].front(), model_.parameters().physical(points[p]),
+                                      model_.members() > 0 ? static_cast<int>(m) : -1));
+  }
+  {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    for (std::size_t t = 0; t < requests.size(); ++t) cost.push_back(slot_seconds_[t % per_point]);
+  }
+  std::vector<RunOutcome> outcomes = pool_.run(requests, cost, stop_);
+  std::lock_guard<std::mutex> lock(slot_mutex_);
+  for (std::size_t t = 0; t < outcomes.size(); ++t) {
+    outcomes[t].rethrow_bad_input();
+    if (outcomes[t].status == RunStatus::Done) slot_seconds_[t % per_point] = outcomes[t].result.wall_seconds;
+  }
+  return outcomes;
+}
+
+std::vector<Evaluation> Objective::run_points(const std::vector<Eigen::VectorXd>& points) const {
+  if (ensemble()) return run_ensemble_points(points);
   const auto& groups = model_.scene_groups();
   const std::size_t n_groups = groups.size();
-  std::vector<Evaluation> out(points.size());
-  std::vector<char> failed(points.size() * n_groups, 0);
-  std::vector<char> interrupted(points.size() * n_groups, 0);
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    out[p].scaled = points[p];
-    out[p].residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
-  }
+  const std::vector<RunOutcome> runs = run_batch(points);
   const ParameterSet& params = model_.parameters();
-  parallel_for(points.size() * n_groups, threads, [&](std::size_t task) {
-    const std::size_t p = task / n_groups, g = task % n_groups;
-    const Eigen::VectorXd theta = params.physical(points[p]);
-    const auto fill = [&](double value) {
-      for (std::size_t k : groups[g])
-        out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k)))
-            .setConstant(value);
-    };
-    try {
-      const afm::ExperimentResult run = model_.run(groups[g].front(), theta, -1, stop_);
-      for (std::size_t k : groups[g]) {
-        out[p].residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k))) =
-            model_.residuals(k, model_.model_curve(k, theta, run));
-      }
-    } catch (const Interrupted&) {
-      fill(kFailedResidual);
-      interrupted[task] = 1;
-    } catch (const InstabilityError&) {
-      fill(kFailedResidual);
-      failed[task] = 1;
-    }
-  });
+  std::vector<Evaluation> out(points.size());
   for (std::size_t p = 0; p < points.size(); ++p) {
+    Evaluation& e = out[p];
+    e.scaled = points[p];
+    e.residuals = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n_residuals_));
+    const Eigen::VectorXd theta = params.physical(points[p]);
     for (std::size_t g = 0; g < n_groups; ++g) {
-      out[p].failed = out[p].failed || failed[p * n_groups + g];
-      out[p].interrupted = out[p].interrupted || interrupted[p * n_groups + g];
+      const RunOutcome& run = runs[p * n_groups + g];
+      for (std::size_t k : groups[g]) {
+        auto block = e.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k)));
+        if (run.status == RunStatus::Done) block = model_.residuals(k, model_.model_curve(k, theta, run.result));
+        else block.setConstant(kFailedResidual);
+      }
+      e.failed = e.failed || run.status == RunStatus::Unstable;
+      e.interrupted = e.interrupted || run.status == RunStatus::Interrupted;
     }
-    finish(out[p]);
+    finish(e);
   }
   return out;
 }
 
-// Every (point, scene group, member) is one task; each run serves the
-// curves of its group. Results are stored by index, so the thread count
-// changes nothing.
-std::vector<Evaluation> Objective::run_ensemble_points(const std::vector<Eigen::VectorXd>& points, int threads) const {
+// Results are stored by index, so the thread or rank count changes nothing.
+std::vector<Evaluation> Objective::run_ensemble_points(const std::vector<Eigen::VectorXd>& points) const {
   const auto& groups = model_.scene_groups();
   const std::size_t n_groups = groups.size(), n_members = model_.members(), per_point = n_groups * n_members;
+  const std::vector<RunOutcome> runs = run_batch(points);
+  const ParameterSet& params = model_.parameters();
   std::vector<Evaluation> out(points.size());
-  std::vector<char> failed(points.size() * per_point, 0), interrupted(points.size() * per_point, 0);
-  for (Evaluation& e : out) {
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    Evaluation& e = out[p];
+    e.scaled = points[p];
+    const Eigen::VectorXd theta = params.physical(points[p]);
     for (std::size_t k = 0; k < model_.curves(); ++k) {
       e.member_features.push_back(Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n_members),
                                                             static_cast<Eigen::Index>(model_.residual_count(k)),
                                                             std::numeric_limits<double>::quiet_NaN()));
     }
-  }
-  const ParameterSet& params = model_.parameters();
-  parallel_for(points.size() * per_point, threads, [&](std::size_t task) {
-    const std::size_t p = task / per_point, g = (task / n_members) % n_groups, m = task % n_members;
-    const Eigen::VectorXd theta = params.physical(points[p]);
-    try {
-      const afm::ExperimentResult run = model_.run(groups[g].front(), theta, static_cast<int>(m), stop_);
-      for (std::size_t k : groups[g]) {
-        out[p].member_features[k].row(static_cast<Eigen::Index>(m)) =
-            model_.scaled_features(k, model_.model_curve(k, theta, run)).transpose();
-      }
-    } catch (const Interrupted&) {
-      interrupted[task] = 1;
-    } catch (const InstabilityError&) {
-      failed[task] = 1;
-    }
-  });
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    Evaluation& e = out[p];
-    e.scaled = points[p];
     e.member_failed.assign(n_members, 0);
     for (std::size_t t = 0; t < per_point; ++t) {
-      e.member_failed[t % n_members] = e.member_failed[t % n_members] || failed[p * per_point + t];
-      e.interrupted = e.interrupted || interrupted[p * per_point + t];
+      const std::size_t g = t / n_members, m = t % n_members;
+      const RunOutcome& run = runs[p * per_point + t];
+      e.member_failed[m] = e.member_failed[m] || run.status == RunStatus::Unstable;
+      e.interrupted = e.interrupted || run.status == RunStatus::Interrupted;
+      if (run.status != RunStatus::Done) continue;
+      for (std::size_t k : groups[g]) {
+        e.member_features[k].row(static_cast<Eigen::Index>(m)) =
+            model_.scaled_features(k, model_.model_curve(k, theta, run.result)).transpose();
+      }
     }
     for (std::size_t m = 0; m < n_members; ++m) {
       if (!e.member_failed[m]) continue;
@@ -153,6 +123,12 @@ std::vector<Evaluation> Objective::run_ensemble_points(const std::vector<Eigen::
     finish(e);
   }
   return out;
+}
+
+ModelCurve Objective::simulate(std::size_t k, const Eigen::VectorXd& theta, int member) const {
+  std::vector<RunOutcome> runs = pool_.run({model_.request(k, theta, member)}, {}, nullptr);
+  runs.front().rethrow();
+  return model_.model_curve(k, theta, runs.front().result);
 }
 
 WhitenedResiduals Objective::whiten(const Evaluation& e, const Evaluation* whitening, const std::vector<bool>& use) const {
@@ -194,13 +170,13 @@ long Objective::runs_per_evaluation() const {
 }
 
 std::vector<Evaluation> Objective::evaluate(const std::vector<Eigen::VectorXd>& points) {
-  std::vector<Evaluation> out = run_points(points, threads_);
+  std::vector<Evaluation> out = run_points(points);
   for (const Evaluation& e : out) record(e);
   if (on_batch_) on_batch_(*this);
   return out;
 }
 
-Evaluation Objective::compute(const Eigen::VectorXd& scaled) const { return run_points({scaled}, 1).front(); }
+Evaluation Objective::compute(const Eigen::VectorXd& scaled) const { return run_points({scaled}).front(); }
 
 double Objective::cost_of(const Eigen::VectorXd& r) const {
   const ResidualSpec& spec = model_.config().residual;

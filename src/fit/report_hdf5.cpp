@@ -289,6 +289,7 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
   string_attribute(check, statistics.get(), "residual", s.residual);
   int_attribute(check, statistics.get(), "n_evaluations", s.n_evaluations);
   int_attribute(check, statistics.get(), "n_forward_runs", s.n_forward_runs);
+  int_attribute(check, statistics.get(), "n_cached_runs", s.n_cached_runs);
   int_attribute(check, statistics.get(), "n_data", s.n_data);
   int_attribute(check, statistics.get(), "n_variables", s.n_variables);
   double_attribute(check, statistics.get(), "chi_square", s.chi_square);

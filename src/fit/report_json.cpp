@@ -83,6 +83,7 @@ json report_json(const FitResult& result) {
       {"residual", s.residual},
       {"n_evaluations", s.n_evaluations},
       {"n_forward_runs", s.n_forward_runs},
+      {"n_cached_runs", s.n_cached_runs},
       {"n_data", s.n_data},
       {"n_variables", s.n_variables},
       {"chi_square", number(s.chi_square)},

@@ -272,7 +272,7 @@ TEST_F(FitReport, JsonHasTheStableKeysAndValues) {
 
   const json& s = j["statistics"];
   EXPECT_EQ(keys_of(s),
-            (std::set<std::string>{"method", "residual", "n_evaluations", "n_forward_runs", "n_data", "n_variables",
+            (std::set<std::string>{"method", "residual", "n_evaluations", "n_forward_runs", "n_cached_runs", "n_data", "n_variables",
                                    "chi_square", "reduced_chi_square", "goodness_of_fit_p",
                                    "goodness_of_fit_note", "covariance_scaled", "covariance_scale", "intervals",
                                    "profile_runs", "aic", "bic", "wall_seconds", "termination", "complete"}));

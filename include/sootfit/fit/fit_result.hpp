@@ -44,6 +44,7 @@ struct FitStatistics {
   std::string residual;        // "pointwise" or "features"
   long n_evaluations = 0;      // evaluations of the objective (points)
   long n_forward_runs = 0;     // simulations they took: per evaluation every scene group (curves with equal scene_overrides share one), times an ensemble's members
+  long n_cached_runs = 0;      // runs read from the evaluation cache instead of simulated (a resumed fit)
   long n_data = 0;
   long n_variables = 0;
   double chi_square = kUnknown;

@@ -14,6 +14,7 @@ struct FitOptions {
   int threads = 0;                        // 0: the configuration's (or all cores)
   const std::atomic<bool>* stop = nullptr;  // set to stop early with the best point so far
   std::function<void(const std::string&)> log;  // progress lines
+  std::string cache_folder;                     // the evaluation cache (run_cache.hpp); empty: none
 };
 
 FitResult run_fit(const FitConfig& config, const FitOptions& options = {});

@@ -15,6 +15,7 @@
 #include "sootfit/afm/experiment.hpp"
 #include "sootfit/fit/fit_config.hpp"
 #include "sootfit/fit/fit_result.hpp"
+#include "sootfit/fit/forward_run.hpp"
 
 namespace sootfit::fit {
 
@@ -102,6 +103,8 @@ class ForwardModel {
   // InputError when it has no tip, or a quasi-static protocol for a curve on
   // a time axis.
   afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
+  // The same as a self-contained forward-run request (forward_run.hpp).
+  RunRequest request(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
   // Runs curve k's simulation at theta. Throws InstabilityError if it blows
   // up, and Interrupted when `stop` is set during the run.
   ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr,

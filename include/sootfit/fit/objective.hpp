@@ -4,17 +4,17 @@
 // whose results do not depend on the number of threads.
 #include <atomic>
 #include <functional>
+#include <mutex>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/run_pool.hpp"
 
 namespace sootfit::fit {
-
-// Runs tasks 0..n-1 on up to `threads` threads; results are stored by index.
-void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& task);
 
 struct Evaluation {
   Eigen::VectorXd scaled;
@@ -41,7 +41,8 @@ struct WhitenedResiduals {
 
 class Objective {
  public:
-  Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop);
+  // threads 0: default_threads(); cache_folder empty: no evaluation cache.
+  Objective(const ForwardModel& model, int threads, const std::atomic<bool>* stop, const std::string& cache_folder = {});
 
   // The objective value of residuals: sum of rho(r_i^2) with the configured robust loss.
   double cost_of(const Eigen::VectorXd& residuals) const;
@@ -49,7 +50,12 @@ class Objective {
   const ForwardModel& model() const { return model_; }
   std::size_t residual_count() const { return n_residuals_; }
   std::size_t curve_offset(std::size_t k) const { return offsets_[k]; }
-  int threads() const { return threads_; }
+  int threads() const { return pool_.threads(); }
+  // Runs simulated and runs read from the evaluation cache so far.
+  RunCounts run_counts() const { return pool_.counts(); }
+  const RunCache* cache() const { return pool_.cache(); }
+  // Curve k's model curve at theta (a run through the cache, not recorded).
+  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
   bool stop_requested() const { return stop_ && stop_->load(); }
 
   // Evaluates points in parallel (each curve of each point is one task),
@@ -99,7 +105,7 @@ class Objective {
 
  private:
   const ForwardModel& model_;
-  int threads_;
+  mutable RunPool pool_;
   const std::atomic<bool>* stop_;
   std::size_t n_residuals_ = 0;
   std::vector<std::size_t> offsets_;
@@ -108,10 +114,15 @@ class Objective {
   long failures_ = 0;
   std::function<void(const Objective&)> on_batch_;
   std::vector<long> member_failures_;
+  // The wall time of the last run of each (scene group, member): the batch's
+  // runs are handed out longest first.
+  mutable std::vector<double> slot_seconds_;
+  mutable std::mutex slot_mutex_;
 
-  // Runs the points on `threads` threads, without recording them.
-  std::vector<Evaluation> run_points(const std::vector<Eigen::VectorXd>& points, int threads) const;
-  std::vector<Evaluation> run_ensemble_points(const std::vector<Eigen::VectorXd>& points, int threads) const;
+  // Runs the points, without recording them.
+  std::vector<RunOutcome> run_batch(const std::vector<Eigen::VectorXd>& points) const;
+  std::vector<Evaluation> run_points(const std::vector<Eigen::VectorXd>& points) const;
+  std::vector<Evaluation> run_ensemble_points(const std::vector<Eigen::VectorXd>& points) const;
   void finish(Evaluation& e) const;  // chi_square and cost from the residuals (and log_det)
 };
 
