@@ -21,6 +21,7 @@ struct RecoverOptions {
   std::string out_dir;
   int threads = 0;
   bool quiet = false;
+  bool no_cache = false;
 };
 
 int run_recover(const RecoverOptions& o) {
@@ -37,6 +38,7 @@ int run_recover(const RecoverOptions& o) {
   const std::string dir = o.out_dir.empty() ? config.dir : o.out_dir;
   const FolderLock lock = lock_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
+  if (!o.no_cache) options.cache_folder = (std::filesystem::path(dir) / "cache").string();
   options.stop = &stop_requested();
   if (!o.quiet) options.log = [](const std::string& line) { std::cerr << "recover: " << line << "\n"; };
   const fit::RecoveryResult result = fit::run_recovery(config, options);
@@ -58,6 +60,8 @@ Command add_recover(CLI::App& app) {
   sub->add_option("--finer-dt", o->finer_dt, "Model mismatch: make the data with dt divided by this factor");
   sub->add_option("-o,--out", o->out_dir, "Folder of recovery.md and recovery.json (default: the configuration's)");
   thread_count(sub->add_option("-j,--threads", o->threads, "Parallel forward runs, 0 to 1024 (0: all cores)"));
+  sub->add_flag("--no-cache", o->no_cache,
+                "Do not read or write the evaluation caches (FOLDER/cache/seed<N>: a recovery run again resumes)");
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines on stderr");
   return [sub, o]() { return sub->parsed() ? run_recover(*o) : -1; };
 }

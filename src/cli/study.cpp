@@ -35,6 +35,7 @@ struct PipelineArgs {
   std::string out_dir;
   int threads = 0;
   bool quiet = false;
+  bool no_cache = false;
 };
 
 struct QuasiStaticArgs {
@@ -77,6 +78,7 @@ int run_pipelines(const PipelineArgs& a) {
   const std::string dir = a.out_dir.empty() ? (std::filesystem::path(config.dir) / "study_pipelines").string() : a.out_dir;
   const FolderLock lock = lock_output_folder(dir);
   options.work_dir = (std::filesystem::path(dir) / "recovery_curves").string();
+  if (!a.no_cache) options.cache_folder = (std::filesystem::path(dir) / "cache").string();
   options.stop = &stop_requested();
   if (!a.quiet) options.log = log_line;
   const fit::PipelineStudy study = fit::run_pipeline_study(config, fit::default_pipelines(config, a.budgets), options);
@@ -146,6 +148,8 @@ CLI::App* add_pipelines(CLI::App* study, PipelineArgs& a) {
   sub->add_option("--relative-step", a.budgets.relative_step, "ceres difference step (default: the configuration's, else 0.01)");
   sub->add_option("-o,--out", a.out_dir, "Folder of pipelines.csv, .md and .png (default: <config folder>/study_pipelines)");
   thread_count(sub->add_option("-j,--threads", a.threads, "Parallel forward runs, 0 to 1024 (0: all cores)"));
+  sub->add_flag("--no-cache", a.no_cache,
+                "Do not read or write the evaluation caches (FOLDER/cache/<pipeline>/seed<N>: a study run again resumes)");
   sub->add_flag("-q,--quiet", a.quiet, "No progress lines on stderr");
   return sub;
 }

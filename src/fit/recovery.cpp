@@ -1,6 +1,8 @@
 #include "sootfit/fit/recovery.hpp"
 
 #include <cmath>
+#include <exception>
+#include <optional>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -12,6 +14,7 @@
 #include "sootfit/dem/time_step.hpp"
 #include "sootfit/fit/fitter.hpp"
 #include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/run_pool.hpp"
 #include "sootfit/io/scene_reader.hpp"
 
 namespace sootfit::fit {
@@ -104,11 +107,16 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
   std::vector<std::vector<double>> stderrs(set.size());
   std::vector<std::vector<double>> rel(set.size());
   std::vector<int> covered(set.size(), 0);
-  for (int seed = 1; seed <= options.seeds; ++seed) {
-    if (options.stop && options.stop->load()) {
-      out.complete = false;
-      break;
-    }
+  // Each seed's fit is independent: under MPI (a distributor installed) the
+  // fits run side by side, their runs spread over the ranks; otherwise one
+  // after the other, each on the threads. Results are taken in seed order.
+  const std::size_t seeds = static_cast<std::size_t>(options.seeds);
+  const int side_by_side = installed_distributor() && installed_distributor()->ranks() > 1 ? options.seeds : 1;
+  std::vector<std::optional<FitResult>> fits(seeds);
+  std::vector<std::exception_ptr> errors(seeds);
+  parallel_for(seeds, side_by_side, [&](std::size_t i) {
+    if (options.stop && options.stop->load()) return;
+    const int seed = static_cast<int>(i) + 1;
     FitConfig c = config;
     // The noise added is known: coverage is judged on the errors it implies,
     // not on errors rescaled by each fit's reduced chi-square.
@@ -124,16 +132,29 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
     FitOptions fo;
     fo.threads = options.threads;
     fo.stop = options.stop;
+    // A cache per seed: a resumed recovery replays each seed's fit, and the
+    // wall time per fit stays the cost of one fit (seeds would share runs).
+    if (!options.cache_folder.empty())
+      fo.cache_folder = (std::filesystem::path(options.cache_folder) / ("seed" + std::to_string(seed))).string();
     // A failure names the seed, so that it can be reproduced alone.
     const std::string which = "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds);
-    FitResult r;
     try {
-      r = run_fit(c, fo);
+      fits[i] = run_fit(c, fo);
     } catch (const InputError& e) {
-      throw InputError(e.file(), e.where(), e.problem() + " (recovery " + which + ")");
+      errors[i] = std::make_exception_ptr(InputError(e.file(), e.where(), e.problem() + " (recovery " + which + ")"));
     } catch (const InstabilityError& e) {
-      throw InstabilityError(which + ": " + e.what());
+      errors[i] = std::make_exception_ptr(InstabilityError(which + ": " + e.what()));
     }
+  });
+  for (int seed = 1; seed <= options.seeds; ++seed) {
+    const std::size_t i = static_cast<std::size_t>(seed) - 1;
+    if (errors[i]) std::rethrow_exception(errors[i]);
+    if (!fits[i]) {
+      out.complete = false;
+      break;
+    }
+    const FitResult& r = *fits[i];
+    const std::string which = "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds);
     if (!r.statistics.complete && !(options.stop && options.stop->load())) {
       out.warnings.push_back(which + ": the fit ran out of budget before converging (" + r.statistics.termination +
                              "); its values count as they are");

@@ -720,6 +720,7 @@ PipelineStudy run_pipeline_study(const FitConfig& config, const std::vector<Pipe
     FitConfig c = config;
     c.pipeline = p.stages;
     RecoveryOptions o = options;
+    if (!options.cache_folder.empty()) o.cache_folder = (std::filesystem::path(options.cache_folder) / p.name).string();
     if (options.log) o.log = [&](const std::string& line) { options.log(p.name + ": " + line); };
     study.rows.push_back(summarise(p, run_recovery(c, o)));
     const PipelineRow& row = study.rows.back();

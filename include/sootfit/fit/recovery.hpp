@@ -22,6 +22,7 @@ struct RecoveryOptions {
   int seeds = 10;                       // noise seeds 1..seeds
   double finer_dt_factor = 1.0;         // > 1: data made with dt / factor (model mismatch)
   std::string work_dir;                 // synthetic curves are written here
+  std::string cache_folder;             // evaluation caches, one per seed's fit in seed<N>/ (empty: none)
   int threads = 0;
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const std::string&)> log;
