@@ -29,8 +29,27 @@ namespace {
 
 enum Tag : int { kHello = 1, kTask = 2, kCancel = 3, kResult = 4, kShutdown = 5 };
 
-// How long a rank with nothing to do waits before it looks for messages again.
-constexpr auto kPoll = std::chrono::microseconds(200);
+// How long a rank with nothing to do waits before it looks for messages
+// again: from kPollFirst after something happened, doubling up to kPollLast
+// (a blocking MPI_Probe would spin a core; a fixed short sleep would wake the
+// core running a forward run thousands of times a second).
+constexpr auto kPollFirst = std::chrono::microseconds(50);
+constexpr auto kPollLast = std::chrono::microseconds(1000);
+
+class Backoff {
+ public:
+  void reset() { wait_ = kPollFirst; }
+  // The wait to take now; the next one is twice as long.
+  std::chrono::microseconds next() {
+    const auto now = wait_;
+    wait_ = std::min(2 * wait_, std::chrono::duration_cast<std::chrono::microseconds>(kPollLast));
+    return now;
+  }
+  void wait() { std::this_thread::sleep_for(next()); }
+
+ private:
+  std::chrono::microseconds wait_ = kPollFirst;
+};
 
 void send_bytes(const std::string& bytes, int to, int tag) {
   if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
@@ -115,6 +134,7 @@ struct Session::Dispatcher final : fit::RunDistributor {
       std::lock_guard<std::mutex> lock(mutex_);
       shutdown_ = true;
     }
+    wake_.notify_one();
     thread_.join();
   }
 
@@ -135,6 +155,8 @@ struct Session::Dispatcher final : fit::RunDistributor {
       task->index = i;
       pending_.push_back(std::move(task));
     }
+    woken_ = true;
+    wake_.notify_one();
     while (true) {
       batch.cv.wait(lock, [&] { return !batch.finished.empty() || batch.remaining == 0; });
       std::vector<std::pair<std::size_t, fit::RunOutcome>> finished = std::move(batch.finished);
@@ -157,6 +179,9 @@ struct Session::Dispatcher final : fit::RunDistributor {
   std::uint64_t next_id_ = 0;
   bool shutdown_ = false;
   bool death_checked_ = false;
+  // Wakes the dispatcher from its wait at once: new runs queued, a local run done.
+  std::condition_variable wake_;
+  bool woken_ = false;
   std::thread thread_;
 
   static bool stopped(const Batch& b) { return b.stop && b.stop->load(); }
@@ -179,6 +204,8 @@ struct Session::Dispatcher final : fit::RunDistributor {
         fit::RunOutcome o = fit::execute(*t->request, &t->cancel);
         std::lock_guard<std::mutex> lock(mutex_);
         local_done_.emplace_back(t->id, std::move(o));
+        woken_ = true;
+        wake_.notify_one();
       });
     } else {
       send_bytes(task_message(t->id, fit::encode(*t->request)), rank, kTask);
@@ -249,6 +276,7 @@ struct Session::Dispatcher final : fit::RunDistributor {
   }
 
   void loop() {
+    Backoff backoff;
     while (true) {
       bool busy = false;
       {
@@ -278,7 +306,13 @@ struct Session::Dispatcher final : fit::RunDistributor {
         complete(id, std::move(outcome));
         busy = true;
       }
-      if (!busy) std::this_thread::sleep_for(kPoll);
+      if (busy) {
+        backoff.reset();
+      } else {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait_for(lock, backoff.next(), [&] { return woken_ || shutdown_; });
+        woken_ = false;
+      }
     }
     for (std::size_t r = 1; r < ranks_.size(); ++r) send_bytes("", static_cast<int>(r), kShutdown);
   }
@@ -326,6 +360,7 @@ int Session::serve() {
   std::mutex done_mutex;
   std::vector<std::pair<std::uint64_t, std::string>> done;
   bool shutdown = false;
+  Backoff backoff;
   while (!shutdown || !running.empty()) {
     bool busy = false;
     int flag = 0;
@@ -374,7 +409,8 @@ int Session::serve() {
       if (!shutdown) send_bytes(task_message(id, outcome), 0, kResult);
       busy = true;
     }
-    if (!busy) std::this_thread::sleep_for(kPoll);
+    if (busy) backoff.reset();
+    else backoff.wait();
   }
   return 0;
 }
