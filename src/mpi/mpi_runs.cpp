@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <fstream>
+#include <optional>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -72,6 +74,19 @@ std::string host_name() {
   return name;
 }
 
+// How long after a SIGTERM rank 0 looks for a dead rank on its host.
+constexpr auto kDeadRankGrace = std::chrono::milliseconds(500);
+
+// A process on this host that has ended: no such process, or a zombie not yet reaped.
+bool gone(long pid) {
+  if (kill(static_cast<pid_t>(pid), 0) != 0) return errno == ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text;
+  std::getline(stat, text);
+  const std::size_t paren = text.rfind(')');
+  return paren != std::string::npos && paren + 2 < text.size() && text[paren + 2] == 'Z';
+}
+
 std::string task_message(std::uint64_t id, const std::string& payload) {
   ByteWriter out;
   out.put(id);
@@ -127,6 +142,7 @@ struct Session::Dispatcher final : fit::RunDistributor {
       rank.host = hello.get_string();
     }
     thread_ = std::thread([this] { loop(); });
+    watchdog_ = std::thread([this] { watch(); });
   }
 
   ~Dispatcher() override {
@@ -136,6 +152,8 @@ struct Session::Dispatcher final : fit::RunDistributor {
     }
     wake_.notify_one();
     thread_.join();
+    ending_ = true;
+    watchdog_.join();
   }
 
   int ranks() const override { return static_cast<int>(ranks_.size()); }
@@ -178,7 +196,13 @@ struct Session::Dispatcher final : fit::RunDistributor {
   std::vector<std::pair<std::uint64_t, fit::RunOutcome>> local_done_;
   std::uint64_t next_id_ = 0;
   bool shutdown_ = false;
-  bool death_checked_ = false;
+  // The runs each rank holds, by id, for the message when one dies: kept
+  // apart from mutex_, which the dispatcher may hold in an MPI call that a
+  // dead rank never completes.
+  std::mutex held_mutex_;
+  std::map<int, std::map<std::uint64_t, std::string>> held_;
+  std::atomic<bool> ending_{false};
+  std::thread watchdog_;
   // Wakes the dispatcher from its wait at once: new runs queued, a local run done.
   std::condition_variable wake_;
   bool woken_ = false;
@@ -199,6 +223,10 @@ struct Session::Dispatcher final : fit::RunDistributor {
     t->rank = rank;
     ++ranks_[static_cast<std::size_t>(rank)].busy;
     in_flight_[t->id] = std::move(task);
+    {
+      std::lock_guard<std::mutex> lock(held_mutex_);
+      held_[rank][t->id] = t->request->label;
+    }
     if (rank == 0) {
       t->local = std::thread([this, t] {
         fit::RunOutcome o = fit::execute(*t->request, &t->cancel);
@@ -216,6 +244,10 @@ struct Session::Dispatcher final : fit::RunDistributor {
     const auto it = in_flight_.find(id);
     if (it == in_flight_.end()) return;
     Task& t = *it->second;
+    {
+      std::lock_guard<std::mutex> lock(held_mutex_);
+      held_[t.rank].erase(id);
+    }
     --ranks_[static_cast<std::size_t>(t.rank)].busy;
     if (t.local.joinable()) t.local.join();
     t.batch->finished.emplace_back(t.index, std::move(outcome));
@@ -252,27 +284,37 @@ struct Session::Dispatcher final : fit::RunDistributor {
   // A rank on this host that is gone is named with the runs it held, and the
   // process ends at once (mpirun kills it soon); the runs finished so far are
   // in the evaluation cache already. Without a dead rank it is a stop request.
-  void check_for_dead_ranks() {
-    if (death_checked_ || !stop_signal_ || !stop_signal_->load()) return;
-    death_checked_ = true;
-    std::string message;
-    for (std::size_t r = 1; r < ranks_.size(); ++r) {
-      const Rank& rank = ranks_[r];
-      if (rank.host != ranks_[0].host || kill(static_cast<pid_t>(rank.pid), 0) == 0 || errno != ESRCH) continue;
-      std::string held;
-      for (const auto& [id, task] : in_flight_) {
-        if (task->rank == static_cast<int>(r)) held += (held.empty() ? "" : "; ") + task->request->label;
+  // A thread of its own: the dispatcher may be stuck in a receive from the
+  // dead rank.
+  void watch() {
+    std::optional<std::chrono::steady_clock::time_point> stop_seen;
+    while (!ending_) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (!stop_signal_ || !stop_signal_->load()) continue;
+      // mpirun may not have reaped the dead rank yet: look again for a while.
+      const auto now = std::chrono::steady_clock::now();
+      if (!stop_seen) stop_seen = now;
+      if (now - *stop_seen > kDeadRankGrace) continue;
+      std::string message;
+      for (std::size_t r = 1; r < ranks_.size(); ++r) {
+        const Rank& rank = ranks_[r];
+        if (rank.host != ranks_[0].host || !gone(rank.pid)) continue;
+        std::string held;
+        {
+          std::lock_guard<std::mutex> lock(held_mutex_);
+          for (const auto& [id, label] : held_[static_cast<int>(r)]) held += (held.empty() ? "" : "; ") + label;
+        }
+        message += "error: MPI rank " + std::to_string(r) + " (pid " + std::to_string(rank.pid) + " on " + rank.host +
+                   ") died while it held " + (held.empty() ? std::string("no run") : "the run " + held) + "\n";
       }
-      message += "error: MPI rank " + std::to_string(r) + " (pid " + std::to_string(rank.pid) + " on " + rank.host +
-                 ") died while it held " + (held.empty() ? std::string("no run") : "the run " + held) + "\n";
+      if (message.empty()) continue;
+      message +=
+          "error: the fit cannot go on without it (mpirun ends the job); every forward run finished so far is in the "
+          "evaluation cache of the report folder (cache/): run the same command again to resume from it\n";
+      std::fputs(message.c_str(), stderr);
+      std::fflush(stderr);
+      std::_Exit(1);
     }
-    if (message.empty()) return;
-    message +=
-        "error: the fit cannot go on without it (mpirun ends the job); every forward run finished so far is in the "
-        "evaluation cache of the report folder (cache/): run the same command again to resume from it\n";
-    std::fputs(message.c_str(), stderr);
-    std::fflush(stderr);
-    std::_Exit(1);
   }
 
   void loop() {
@@ -281,7 +323,6 @@ struct Session::Dispatcher final : fit::RunDistributor {
       bool busy = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        check_for_dead_ranks();
         if (shutdown_ && pending_.empty() && in_flight_.empty()) break;
         cancel_stopped();
         for (int r = free_rank(); r >= 0 && !pending_.empty(); r = free_rank()) {
