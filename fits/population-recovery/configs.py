@@ -1,7 +1,8 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS"""
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N]
+(without a threshold, the fitter's default: 5 times the noise)"""
 import json
 import os
 import sys
@@ -9,6 +10,7 @@ import sys
 from highest import highest
 
 study, rep, members, n, evaluations = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
+threshold = float(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[6] else None
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
 
 
@@ -34,6 +36,10 @@ def config(ensemble):
         # The naive fit: the ensemble's first aggregate alone, as a user with one guessed geometry would fit.
         c["scene_overrides"] = {"aggregate.file": os.path.join(rep, "naive", "seed1.xyz"), "aggregate.format": "xyz",
                                 "aggregate.length_unit_m": 1.4e-8, "protocol.probe_particle": highest(os.path.join(rep, "naive", "seed1.xyz"))}
+    if threshold is not None:
+        # A drop counts as a rupture above this threshold: well above the noise
+        # of the synthetic curves (1e-11 N), whose wiggles must not count.
+        c["residual"]["rupture_threshold_N"] = threshold
     return c
 
 

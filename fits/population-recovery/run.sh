@@ -10,7 +10,9 @@
 #
 # Usage: fits/population-recovery/run.sh [REPS]   (default 10)
 # Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (GN_DIRECT_L
-# evaluations per fit before 10 of LN_BOBYQA, 15), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
+# evaluations per fit before 10 of LN_BOBYQA, 15), THRESHOLD (the rupture
+# threshold of the features, N; unset: the fitter's 5 noise levels), JOBS
+# (threads, 2), SOOTFIT_BUILD_DIR.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -20,6 +22,7 @@ n=${N:-10}
 members=${MEMBERS:-8}
 curves=${CURVES:-10}
 evals=${EVALS:-15}
+threshold=${THRESHOLD:-}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=$here/runs
@@ -50,7 +53,7 @@ for r in $(seq 1 "$reps"); do
     fi
   done
   [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
-  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals"
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold"
   for kind in ensemble naive; do
     [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
   done

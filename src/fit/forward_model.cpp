@@ -265,19 +265,6 @@ afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta, int 
   return request_scene(request(k, theta, member));
 }
 
-afm::ExperimentResult ForwardModel::run(std::size_t k, const Eigen::VectorXd& theta, int member,
-                                        const std::atomic<bool>* stop) const {
-  RunOutcome outcome = execute(request(k, theta, member), stop);
-  outcome.rethrow();
-  if (outcome.status == RunStatus::Interrupted) throw Interrupted();
-  return std::move(outcome.result);
-}
-
-ModelCurve ForwardModel::simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop,
-                                  int member) const {
-  return model_curve(k, theta, run(k, theta, member, stop));
-}
-
 namespace {
 
 // A curve's residual features from `values`, each in units of its scale.

@@ -19,11 +19,6 @@
 
 namespace sootfit::fit {
 
-// A forward run stopped by a stop request before it finished.
-struct Interrupted : std::runtime_error {
-  Interrupted() : std::runtime_error("interrupted") {}
-};
-
 // One measured curve, prepared for comparison.
 struct PreparedCurve {
   CurveSpec spec;
@@ -105,11 +100,6 @@ class ForwardModel {
   afm::Scene scene(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
   // The same as a self-contained forward-run request (forward_run.hpp).
   RunRequest request(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
-  // Runs curve k's simulation at theta. Throws InstabilityError if it blows
-  // up, and Interrupted when `stop` is set during the run.
-  ModelCurve simulate(std::size_t k, const Eigen::VectorXd& theta, const std::atomic<bool>* stop = nullptr,
-                      int member = -1) const;
-  afm::ExperimentResult run(std::size_t k, const Eigen::VectorXd& theta, int member, const std::atomic<bool>* stop) const;
   // Curve k's residual features of a model curve, and the measured ones, in
   // units of their scales (feature_sigma): what the ensemble likelihood compares.
   Eigen::VectorXd scaled_features(std::size_t k, const ModelCurve& model) const;
