@@ -47,12 +47,9 @@ struct DepositCliOptions {
   std::uint64_t seed = 1;
   std::optional<std::uint64_t> rotation_seed;
   std::optional<std::string> rotation;
-  double speed_m_s = 1.0;
-  double start_gap_R = 0.1;
-  double ke_per_particle_J = 1e-22;
-  std::uint64_t rest_steps = 200000;
-  double rest_displacement_m = 1e-11;
-  double max_time_s = 2e-6;
+  // The deposition's own options (speed, start gap, rest criteria, time
+  // limit), with their defaults: the command line sets them directly.
+  afm::DepositionOptions deposition;
   std::string out;
   std::optional<std::string> necks_out;
   bool quiet = false;
@@ -121,17 +118,18 @@ void check(const DepositCliOptions& o) {
   if (o.n) check_fractal_target(generator_target(o, 14e-9), "");
   if (o.rotation && o.rotation_seed)
     throw InputError(kCommandLine, "--rotation", "give either --rotation or --rotation-seed, not both");
-  if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
-    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number_text(o.speed_m_s));
-  if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
-    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number_text(o.start_gap_R));
-  if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
-    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number_text(o.ke_per_particle_J));
-  if (o.rest_steps < 1) throw InputError(kCommandLine, "--rest-steps", "expected at least 1 step");
-  if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
-    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number_text(o.rest_displacement_m));
-  if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
-    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number_text(o.max_time_s));
+  const afm::DepositionOptions& d = o.deposition;
+  if (!(d.speed_m_s >= 0.0) || !std::isfinite(d.speed_m_s))
+    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number_text(d.speed_m_s));
+  if (!(d.start_gap_R >= 0.0) || !std::isfinite(d.start_gap_R))
+    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number_text(d.start_gap_R));
+  if (!(d.ke_per_particle_J > 0.0) || !std::isfinite(d.ke_per_particle_J))
+    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number_text(d.ke_per_particle_J));
+  if (d.rest_steps < 1) throw InputError(kCommandLine, "--rest-steps", "expected at least 1 step");
+  if (!(d.rest_displacement_m > 0.0) || !std::isfinite(d.rest_displacement_m))
+    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number_text(d.rest_displacement_m));
+  if (!(d.max_time_s > 0.0) || !std::isfinite(d.max_time_s))
+    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number_text(d.max_time_s));
   io::format_from_extension(o.out);  // a known extension before any folder is made
   const std::string summary = summary_path_for(o.out).string();
   check_output_file("-o", o.out);
@@ -152,18 +150,18 @@ void check(const DepositCliOptions& o) {
 // --max-time-s, beyond the accepted run time (resource_limits.hpp).
 void check_run_length(const DepositCliOptions& o, std::size_t particles, double dt_s) {
   if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return;  // the simulation reports a scene without a step
-  const double steps = std::ceil(o.max_time_s / dt_s);
+  const double steps = std::ceil(o.deposition.max_time_s / dt_s);
   if (const auto problem = limits::run_time_problem(static_cast<double>(particles), steps))
     throw InputError(kCommandLine, "--max-time-s",
-                     "at most " + number_text(o.max_time_s) + " s in steps of " + number_text(dt_s) + " s: " + *problem);
+                     "at most " + number_text(o.deposition.max_time_s) + " s in steps of " + number_text(dt_s) + " s: " + *problem);
 }
 
 // Without gravity only the substrate's Hamaker attraction brings down an
 // aggregate that starts at rest: refused, naming --speed, when the start gap
 // is beyond its reach.
 void check_it_can_land(const DepositCliOptions& o, const afm::Scene& scene) {
-  if (o.speed_m_s > 0.0) return;
-  const double gap_m = o.start_gap_R * scene.dem.particles.radius_m;
+  if (o.deposition.speed_m_s > 0.0) return;
+  const double gap_m = o.deposition.start_gap_R * scene.dem.particles.radius_m;
   const auto& hamaker = scene.dem.substrate->hamaker;
   if (hamaker && gap_m < hamaker->cutoff_gap_m) return;
   const std::string reach = hamaker ? "beyond the reach of the substrate's Hamaker attraction (cut-off gap " +
@@ -188,9 +186,9 @@ void warn_if_in_pieces(const DepositCliOptions& o, const afm::Scene& scene) {
 // A rest window longer than the time limit means the run can only end at
 // the limit (fine for a short look, not for a deposition): say so up front.
 void warn_if_rest_window_exceeds_limit(const DepositCliOptions& o, double dt_s) {
-  if (static_cast<double>(o.rest_steps) * dt_s > o.max_time_s)
-    std::cerr << "warning: deposit: --rest-steps " << o.rest_steps << " steps of " << number_text(dt_s)
-              << " s last longer than --max-time-s " << number_text(o.max_time_s)
+  if (static_cast<double>(o.deposition.rest_steps) * dt_s > o.deposition.max_time_s)
+    std::cerr << "warning: deposit: --rest-steps " << o.deposition.rest_steps << " steps of " << number_text(dt_s)
+              << " s last longer than --max-time-s " << number_text(o.deposition.max_time_s)
               << " s: the run will end at the time limit, not at rest\n";
 }
 
@@ -249,15 +247,9 @@ int run_deposit(const DepositCliOptions& o) {
   check_it_can_land(o, scene);
   warn_if_in_pieces(o, scene);
 
-  afm::DepositionOptions options;
+  afm::DepositionOptions options = o.deposition;
   if (o.rotation) options.rotation_vector_rad = rotation_vector;
   options.rotation_seed = o.rotation_seed.value_or(1);
-  options.speed_m_s = o.speed_m_s;
-  options.start_gap_R = o.start_gap_R;
-  options.ke_per_particle_J = o.ke_per_particle_J;
-  options.rest_steps = o.rest_steps;
-  options.rest_displacement_m = o.rest_displacement_m;
-  options.max_time_s = o.max_time_s;
   if (!o.quiet) {
     options.progress = [](const afm::DepositionProgress& p) {
       // The run may stop at rest long before the time limit: the ETA is the
@@ -300,7 +292,7 @@ int run_deposit(const DepositCliOptions& o) {
       {"particles", written.size()},
       {"radius_m", R},
       {"rotation", rotation},
-      {"speed_m_s", o.speed_m_s},
+      {"speed_m_s", o.deposition.speed_m_s},
       {"start_gap_m", result.start_gap_m},
       {"substrate_z_m", result.substrate_z_m},
       {"lowest_center_z_m", rest.lowest_center_z_m},
@@ -312,10 +304,10 @@ int run_deposit(const DepositCliOptions& o) {
       {"necks_intact", result.intact_necks.size()},
       {"came_to_rest", result.came_to_rest},
       {"rest_criterion",
-       {{"ke_per_particle_J", o.ke_per_particle_J}, {"steps", o.rest_steps}, {"displacement_m", o.rest_displacement_m}}},
+       {{"ke_per_particle_J", o.deposition.ke_per_particle_J}, {"steps", o.deposition.rest_steps}, {"displacement_m", o.deposition.rest_displacement_m}}},
       {"final_ke_per_particle_J", result.final_ke_per_particle_J},
       {"simulated_time_s", result.time_s},
-      {"max_time_s", o.max_time_s},
+      {"max_time_s", o.deposition.max_time_s},
       {"steps", result.steps},
       {"dt_s", result.dt_s},
       {"wall_seconds", result.wall_s},
@@ -338,14 +330,14 @@ int run_deposit(const DepositCliOptions& o) {
     std::string why;
     if (rest.touching == 0) {
       why = "no particle touches the substrate at the end (it bounced off, or has not landed yet)";
-    } else if (result.final_ke_per_particle_J > o.ke_per_particle_J) {
+    } else if (result.final_ke_per_particle_J > o.deposition.ke_per_particle_J) {
       why = "kinetic energy per particle " + number_text(result.final_ke_per_particle_J) +
-            " J at the end, above the threshold " + number_text(o.ke_per_particle_J) + " J";
+            " J at the end, above the threshold " + number_text(o.deposition.ke_per_particle_J) + " J";
     } else {
-      why = "the kinetic energy is below the threshold at the end, but the " + std::to_string(o.rest_steps) +
-            " steps with no particle moving more than " + number_text(o.rest_displacement_m) + " m were not completed";
+      why = "the kinetic energy is below the threshold at the end, but the " + std::to_string(o.deposition.rest_steps) +
+            " steps with no particle moving more than " + number_text(o.deposition.rest_displacement_m) + " m were not completed";
     }
-    std::cerr << "warning: deposit: the aggregate did not come to rest within " << number_text(o.max_time_s)
+    std::cerr << "warning: deposit: the aggregate did not come to rest within " << number_text(o.deposition.max_time_s)
               << " s: " << why << "; the output holds the state at the time limit (--max-time-s)\n";
   }
   return 0;
@@ -371,19 +363,19 @@ Command add_deposit(CLI::App& app) {
       non_negative(sub->add_option("--seed", o->seed, "Seed of the generated aggregate")->capture_default_str());
   non_negative(sub->add_option("--rotation-seed", o->rotation_seed, "Seed of the uniformly random orientation (default 1)"));
   sub->add_option("--rotation", o->rotation, "Orientation as a rotation vector ax,ay,az in rad (0,0,0: as given)");
-  sub->add_option("--speed", o->speed_m_s, "Initial downward speed of every particle, m/s")->capture_default_str();
-  sub->add_option("--start-gap", o->start_gap_R, "Start gap under the lowest sphere, in units of R")
+  sub->add_option("--speed", o->deposition.speed_m_s, "Initial downward speed of every particle, m/s")->capture_default_str();
+  sub->add_option("--start-gap", o->deposition.start_gap_R, "Start gap under the lowest sphere, in units of R")
       ->capture_default_str();
-  sub->add_option("--ke-per-particle-J", o->ke_per_particle_J,
+  sub->add_option("--ke-per-particle-J", o->deposition.ke_per_particle_J,
                   "At rest when the kinetic energy per particle stays below this")
       ->capture_default_str();
   non_negative(
-      sub->add_option("--rest-steps", o->rest_steps, "... for this many consecutive steps, with a particle on the substrate")
+      sub->add_option("--rest-steps", o->deposition.rest_steps, "... for this many consecutive steps, with a particle on the substrate")
           ->capture_default_str());
-  sub->add_option("--rest-displacement-m", o->rest_displacement_m,
+  sub->add_option("--rest-displacement-m", o->deposition.rest_displacement_m,
                   "... in which no particle moves farther than this, m")
       ->capture_default_str();
-  sub->add_option("--max-time-s", o->max_time_s, "Time limit, s")->capture_default_str();
+  sub->add_option("--max-time-s", o->deposition.max_time_s, "Time limit, s")->capture_default_str();
   sub->add_option("-o,--out", o->out, "Deposited aggregate (.txt/.dat Mackowski, .vtk, .csv/.xyz; units of R)")
       ->required();
   sub->add_option("--necks-out", o->necks_out, "CSV of the necks intact at the end (particle_i,particle_j)");
