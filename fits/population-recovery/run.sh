@@ -10,9 +10,9 @@
 #
 # Usage: fits/population-recovery/run.sh [REPS]   (default 10)
 # Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (GN_DIRECT_L
-# evaluations per fit before 10 of LN_BOBYQA, 15), THRESHOLD (the rupture
-# threshold of the features, N; unset: the fitter's 5 noise levels), JOBS
-# (threads, 2), SOOTFIT_BUILD_DIR.
+# evaluations per fit before 10 of LN_BOBYQA, 30), THRESHOLD (the rupture
+# threshold of the features, N, 2e-10 = 20 noise levels; empty: the fitter's
+# default of 5 noise levels), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -21,8 +21,8 @@ reps=${1:-10}
 n=${N:-10}
 members=${MEMBERS:-8}
 curves=${CURVES:-10}
-evals=${EVALS:-15}
-threshold=${THRESHOLD:-}
+evals=${EVALS:-30}
+threshold=${THRESHOLD-2e-10}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=$here/runs

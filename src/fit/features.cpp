@@ -97,8 +97,13 @@ FeatureMarks feature_marks(const std::vector<double>& f, double threshold) {
   for (std::size_t i = 1; i < n; ++i) {
     if (f[i] < f[low]) low = i;
     if (f[low] < -threshold && f[i] - f[low] > threshold) {
+      // The climb goes on to its highest point before the force falls back
+      // by more than the threshold: dips smaller than that (noise on a
+      // measured curve, ringing on a simulated one) do not split a rise.
       std::size_t top = i;
-      while (top + 1 < n && f[top + 1] >= f[top]) ++top;
+      for (std::size_t j = i + 1; j < n && f[j] >= f[top] - threshold; ++j) {
+        if (f[j] >= f[top]) top = j;
+      }
       m.ruptures.push_back({low, top});
       low = top;
       i = top;

@@ -766,6 +766,35 @@ TEST_F(Fitter, FeatureMarksOfAHandMadeSawtooth) {
   EXPECT_EQ(m.detachment_last, 12u);
 }
 
+// Noise does not split a rupture: a pull to -1 nN, a rise over 40 samples to
+// -0.2 nN, a pull to -0.9 nN and a rise over 40 samples to 0 has two
+// ruptures of 0.8 and 0.9 nN. With +-0.02 nN of alternating noise on every
+// sample (the rise is 0.02 nN per sample, so every other sample dips), the
+// threshold of 0.1 nN still sees two, each within the noise of its size
+// (stopping each climb at its first dip counted 18 ruptures).
+TEST_F(Fitter, NoiseSmallerThanTheThresholdDoesNotSplitARupture) {
+  std::vector<double> clean;
+  const auto ramp = [&](double from, double to, int samples) {
+    for (int k = 1; k <= samples; ++k) clean.push_back(from + (to - from) * k / samples);
+  };
+  clean.push_back(0.0);
+  ramp(0.0, -1e-9, 49);
+  ramp(-1e-9, -0.2e-9, 40);
+  ramp(-0.2e-9, -0.9e-9, 40);
+  ramp(-0.9e-9, 0.0, 40);
+  std::vector<double> noisy = clean, axis;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    noisy[i] += (i % 2 ? 0.02e-9 : -0.02e-9);
+    axis.push_back(1e-9 * static_cast<double>(i));
+  }
+  for (const std::vector<double>* f : {&clean, &noisy}) {
+    const auto features = fit::curve_features(axis, *f, 0.1e-9, fit::AxisMapping::Displacement);
+    EXPECT_EQ(features.at("rupture_count"), 2.0);
+    EXPECT_NEAR(features.at("max_rupture_drop_N"), 0.9e-9, 0.041e-9);
+    EXPECT_NEAR(features.at("mean_rupture_drop_N"), 0.85e-9, 0.041e-9);
+  }
+}
+
 // The same sawtooth sampled every 1 ns on a time axis: the same computation,
 // so the same numbers, but the integral of the pull over time is an impulse
 // (6.35e-18 N s) and the span a duration (10 ns), and the names say so; the

@@ -31,7 +31,9 @@ const std::vector<std::string>& feature_names(AxisMapping axis);
 std::string feature_name_on(AxisMapping axis, const std::string& name);
 
 // A rupture is a rise of the force, from a pulling minimum, by more than
-// `threshold_N`; its size is the full rise. The keys are feature_names(mapping).
+// `threshold_N`; its size is the full rise, up to the highest point before
+// the force falls back by more than the threshold (smaller dips, such as
+// noise, do not split it). The keys are feature_names(mapping).
 std::map<std::string, double> curve_features(const std::vector<double>& axis, const std::vector<double>& force_N,
                                              double threshold_N, AxisMapping mapping);
 
