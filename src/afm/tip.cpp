@@ -94,6 +94,17 @@ TipBody::TipBody(const TipParams& params, const Protocol& protocol, double x_m, 
   double size = params_.geometry.radius_m * 2.0;
   for (const Vec3& b : params_.geometry.base_m) size = std::max(size, b.norm());
   reach_ = size + radius_m + (params_.hamaker ? params_.hamaker->cutoff_gap_m : 0.0);
+  interaction_gap_m_ = params_.hamaker ? params_.hamaker->cutoff_gap_m : 0.0;
+  if (params_.geometry.shape == TipShape::Pyramid) {
+    const auto& b = params_.geometry.base_m;
+    const Vec3 inside = 0.25 * (b[0] + b[1] + b[2]);  // the tetrahedron's centroid, from the apex
+    for (int f = 0; f < 3; ++f) {
+      Vec3 n = b[f].cross(b[(f + 1) % 3]).normalized();
+      if (n.dot(inside) > 0.0) n = -n;
+      face_normals_[f] = n;
+    }
+    face_planes_ = true;
+  }
 }
 
 double TipBody::velocity_z() const {
@@ -115,7 +126,10 @@ void TipBody::loop(dem::ParticleState& s, double hist_dt) {
   const Vec3 v_tip(0, 0, velocity_z());
   const double reach2 = reach_ * reach_;
   for (std::size_t i = 0; i < s.size(); ++i) {
-    if ((s.x[i] - apex_).squaredNorm() > reach2) {
+    const Vec3 d = s.x[i] - apex_;
+    if (d.squaredNorm() > reach2 ||
+        (face_planes_ && std::max({face_normals_[0].dot(d), face_normals_[1].dot(d), face_normals_[2].dot(d)}) - radius_ >=
+                             interaction_gap_m_)) {
       if constexpr (kContact) contacts_.release(i);
       continue;
     }

@@ -85,3 +85,35 @@ TEST(Tip, SphereTipUsesTheUnequalSphereLaw) {
   EXPECT_NEAR(dem::sphere_sphere_attraction(1e-18, R, r_tip, h_small) / (1e-18 * r_eff / (6 * h_small * h_small)),
               1.0, 0.01);
 }
+
+// The pyramid tip skips a particle whose centre lies farther from one of
+// its face planes than R plus the Hamaker cut-off (a lower bound of its
+// distance to the faces): the skip must change no force. On a grid of
+// 21^3 centres 6 nm apart around the apex (inside, beside and below the
+// pyramid, near the cut-off), each particle's force is the one the closest
+// point on the faces gives: the Hamaker law at that gap along the normal,
+// zero beyond the cut-off (R = 14 nm here).
+TEST(Tip, PyramidFacePlaneSkipChangesNoForce) {
+  const afm::TipGeometry pyramid = afm::TipGeometry::published_pyramid(R);
+  const dem::HamakerLaw law{1e-18, 1e-9, R, dem::HamakerGeometry::SpherePlane};
+  const dem::HamakerForce hamaker(law, R);
+  int interacting = 0, skipped = 0;
+  for (int ix = -10; ix <= 10; ++ix) {
+    for (int iy = -10; iy <= 10; ++iy) {
+      for (int iz = -10; iz <= 10; ++iz) {
+        const Vec3 x(6e-9 * ix, 6e-9 * iy, 6e-9 * iz);
+        const afm::SurfacePoint sp = afm::closest_surface_point(pyramid, Vec3::Zero(), x);
+        const double gap = sp.distance - R;
+        if (gap < 0.0) continue;  // overlapping the tip: not a state a run reaches
+        dem::ParticleState s({x});
+        afm::TipBody tip = hamaker_tip(pyramid, 1);
+        tip.add_forces(s, 0.0);
+        const Vec3 expected = -hamaker(gap) * sp.normal;
+        ASSERT_TRUE((s.f[0] - expected).norm() <= 1e-12 * expected.norm()) << x.transpose() << " gap " << gap;
+        (gap < law.cutoff_gap_m ? interacting : skipped) += 1;
+      }
+    }
+  }
+  EXPECT_GT(interacting, 100);  // the grid reaches into the range of the force
+  EXPECT_GT(skipped, 1000);
+}

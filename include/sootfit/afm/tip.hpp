@@ -113,6 +113,14 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   bool frozen_ = false;
   Vec3 apex_;
   double force_z_ = 0.0;
+  // A pyramid's lateral face planes (outward unit normals through the apex):
+  // the largest signed distance of a particle centre to them is a lower bound
+  // of its distance to the faces, so a particle beyond interaction range by
+  // that bound is skipped without the closest point (an exact skip: its force
+  // would be zero).
+  std::array<Vec3, 3> face_normals_{};
+  bool face_planes_ = false;
+  double interaction_gap_m_ = 0.0;  // beyond this gap no force: the Hamaker cut-off, or 0 (contact only)
   double reach_;                  // beyond this centre distance from the apex nothing interacts
   dem::SurfaceContacts contacts_;
 };
