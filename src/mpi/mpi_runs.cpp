@@ -305,12 +305,11 @@ struct Session::Dispatcher final : fit::RunDistributor {
           for (const auto& [id, label] : held_[static_cast<int>(r)]) held += (held.empty() ? "" : "; ") + label;
         }
         message += "error: MPI rank " + std::to_string(r) + " (pid " + std::to_string(rank.pid) + " on " + rank.host +
-                   ") died while it held " + (held.empty() ? std::string("no run") : "the run " + held) + "\n";
+                   ") died while it held " + (held.empty() ? std::string("no run") : "the run " + held) +
+                   "; the job ends (mpirun stops every rank), and every forward run finished so far is in the "
+                   "evaluation cache of the report folder (cache/): run the same command again to resume from it\n";
       }
       if (message.empty()) continue;
-      message +=
-          "error: the fit cannot go on without it (mpirun ends the job); every forward run finished so far is in the "
-          "evaluation cache of the report folder (cache/): run the same command again to resume from it\n";
       std::fputs(message.c_str(), stderr);
       std::fflush(stderr);
       std::_Exit(1);
