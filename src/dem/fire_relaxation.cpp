@@ -16,33 +16,54 @@ void stop_all(ParticleState& s, std::vector<FreeCoordinate>& free) {
   for (FreeCoordinate& c : free) *c.velocity_m_s = 0.0;
 }
 
-// FIRE's velocity mixing v <- (1 - alpha) v + alpha |v| F/|F| over one kind
-// of coordinate (translations with the free coordinates, or rotations).
-void mix(std::vector<Vec3>& v, const std::vector<Vec3>& f, std::vector<FreeCoordinate>* free, double alpha) {
-  double v2 = 0.0, f2 = 0.0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    v2 += v[i].squaredNorm();
-    f2 += f[i].squaredNorm();
+// What a FIRE step needs of the state after it, in one pass over the
+// particles: the power F.v (translations, rotations and free coordinates),
+// the squared norms of the velocities and forces of each kind, and the
+// particles' largest force and torque (their part of the residual; a free
+// coordinate's force depends on its velocity, so its part is taken after
+// the mixing). Each sum runs in particle order, then over the free coordinates.
+struct StepSums {
+  double power = 0.0;
+  double v2 = 0.0, f2 = 0.0;  // translations and free coordinates
+  double w2 = 0.0, t2 = 0.0;  // rotations
+  ForceResidual particles;
+};
+
+StepSums step_sums(const ParticleState& s, const std::vector<FreeCoordinate>& free) {
+  StepSums out;
+  double f2_max = 0.0, t2_max = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    out.power += s.f[i].dot(s.v[i]) + s.tau[i].dot(s.w[i]);
+    const double f2 = s.f[i].squaredNorm(), t2 = s.tau[i].squaredNorm();
+    out.v2 += s.v[i].squaredNorm();
+    out.f2 += f2;
+    out.w2 += s.w[i].squaredNorm();
+    out.t2 += t2;
+    f2_max = std::max(f2_max, f2);
+    t2_max = std::max(t2_max, t2);
   }
-  if (free) {
-    for (const FreeCoordinate& c : *free) {
-      v2 += *c.velocity_m_s * *c.velocity_m_s;
-      f2 += c.force_N * c.force_N;
-    }
+  out.particles = {std::sqrt(f2_max), std::sqrt(t2_max)};
+  for (const FreeCoordinate& c : free) {
+    out.power += c.force_N * *c.velocity_m_s;
+    out.v2 += *c.velocity_m_s * *c.velocity_m_s;
+    out.f2 += c.force_N * c.force_N;
   }
-  if (!(f2 > 0.0)) return;
-  const double scale = alpha * std::sqrt(v2 / f2);
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = (1.0 - alpha) * v[i] + scale * f[i];
-  if (free) {
-    for (FreeCoordinate& c : *free) *c.velocity_m_s = (1.0 - alpha) * *c.velocity_m_s + scale * c.force_N;
-  }
+  return out;
 }
 
-double power(const ParticleState& s, const std::vector<FreeCoordinate>& free) {
-  double p = 0.0;
-  for (std::size_t i = 0; i < s.size(); ++i) p += s.f[i].dot(s.v[i]) + s.tau[i].dot(s.w[i]);
-  for (const FreeCoordinate& c : free) p += c.force_N * *c.velocity_m_s;
-  return p;
+// FIRE's velocity mixing v <- (1 - alpha) v + alpha |v| F/|F|, for the
+// translations (with the free coordinates) and the rotations apart.
+void mix(ParticleState& s, std::vector<FreeCoordinate>& free, const StepSums& sums, double alpha) {
+  const double scale_v = sums.f2 > 0.0 ? alpha * std::sqrt(sums.v2 / sums.f2) : 0.0;
+  const double scale_w = sums.t2 > 0.0 ? alpha * std::sqrt(sums.w2 / sums.t2) : 0.0;
+  const bool translations = sums.f2 > 0.0, rotations = sums.t2 > 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (translations) s.v[i] = (1.0 - alpha) * s.v[i] + scale_v * s.f[i];
+    if (rotations) s.w[i] = (1.0 - alpha) * s.w[i] + scale_w * s.tau[i];
+  }
+  if (translations) {
+    for (FreeCoordinate& c : free) *c.velocity_m_s = (1.0 - alpha) * *c.velocity_m_s + scale_v * c.force_N;
+  }
 }
 
 // Mass scaling: each particle's mass and moment of inertia raised so that
@@ -143,9 +164,9 @@ RelaxationResult relax(Simulation& sim, const RelaxationParams& p, const std::at
     sim.step();
     ++result.steps;
     free = sim.free_coordinates();
-    if (power(s, free) > 0.0) {
-      mix(s.v, s.f, &free, alpha);
-      mix(s.w, s.tau, nullptr, alpha);
+    const StepSums sums = step_sums(s, free);
+    if (sums.power > 0.0) {
+      mix(s, free, sums, alpha);
       if (++positive > p.n_min) {
         dt = std::min(dt * p.f_inc, dt_max);
         alpha *= p.f_alpha;
@@ -156,7 +177,10 @@ RelaxationResult relax(Simulation& sim, const RelaxationParams& p, const std::at
       alpha = p.alpha_start;
       stop_all(s, free);
     }
-    r = force_residual(sim);
+    // The particles' forces are this step's (mixing changes velocities only);
+    // the free coordinates' forces follow their velocities.
+    r = sums.particles;
+    for (const FreeCoordinate& c : sim.free_coordinates()) r.force_N = std::max(r.force_N, std::abs(c.force_N));
     if (within(r, p)) {
       // Confirm at rest: without the dashpots' share the static forces must pass too.
       stop_all(s, free);
