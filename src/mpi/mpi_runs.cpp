@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <exception>
 #include <fstream>
 #include <optional>
 #include <map>
@@ -175,16 +176,26 @@ struct Session::Dispatcher final : fit::RunDistributor {
     }
     woken_ = true;
     wake_.notify_one();
+    // The batch lives on this stack: whatever `done` throws (a cache entry
+    // that cannot be written), wait for the batch's last run before leaving.
+    std::exception_ptr error;
     while (true) {
       batch.cv.wait(lock, [&] { return !batch.finished.empty() || batch.remaining == 0; });
       std::vector<std::pair<std::size_t, fit::RunOutcome>> finished = std::move(batch.finished);
       batch.finished.clear();
       const bool last = batch.remaining == 0;
       lock.unlock();
-      for (auto& [i, outcome] : finished) done(i, std::move(outcome));
-      if (last) return;
+      for (auto& [i, outcome] : finished) {
+        try {
+          if (!error) done(i, std::move(outcome));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      if (last) break;
       lock.lock();
     }
+    if (error) std::rethrow_exception(error);
   }
 
  private:
