@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 #include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/forward_model.hpp"
+#include "sootfit/fit/run_pool.hpp"
 
 namespace sootfit::fit {
 
@@ -40,8 +40,7 @@ long stage_width(const StageSpec& stage, std::size_t parameters, std::size_t cur
 
 FitCheck check_fit(const FitConfig& config, int threads) {
   FitCheck out;
-  const int t = threads > 0 ? threads : config.threads > 0 ? config.threads
-                                                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int t = threads > 0 ? threads : config.threads > 0 ? config.threads : default_threads();
   out.threads = t;
   const ForwardModel model(config, t);
   const int member = model.members() > 0 ? 0 : -1;  // an ensemble: its first member stands for all

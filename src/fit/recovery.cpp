@@ -111,6 +111,8 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
   // fits run side by side, their runs spread over the ranks; otherwise one
   // after the other, each on the threads. Results are taken in seed order.
   const std::size_t seeds = static_cast<std::size_t>(options.seeds);
+  // A failure or warning names the seed, so that it can be reproduced alone.
+  const auto which = [&](int seed) { return "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds); };
   const int side_by_side = installed_distributor() && installed_distributor()->ranks() > 1 ? options.seeds : 1;
   std::vector<std::optional<FitResult>> fits(seeds);
   std::vector<std::exception_ptr> errors(seeds);
@@ -136,14 +138,12 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
     // wall time per fit stays the cost of one fit (seeds would share runs).
     if (!options.cache_folder.empty())
       fo.cache_folder = (std::filesystem::path(options.cache_folder) / ("seed" + std::to_string(seed))).string();
-    // A failure names the seed, so that it can be reproduced alone.
-    const std::string which = "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds);
     try {
       fits[i] = run_fit(c, fo);
     } catch (const InputError& e) {
-      errors[i] = std::make_exception_ptr(InputError(e.file(), e.where(), e.problem() + " (recovery " + which + ")"));
+      errors[i] = std::make_exception_ptr(InputError(e.file(), e.where(), e.problem() + " (recovery " + which(seed) + ")"));
     } catch (const InstabilityError& e) {
-      errors[i] = std::make_exception_ptr(InstabilityError(which + ": " + e.what()));
+      errors[i] = std::make_exception_ptr(InstabilityError(which(seed) + ": " + e.what()));
     }
   });
   for (int seed = 1; seed <= options.seeds; ++seed) {
@@ -154,9 +154,8 @@ RecoveryResult run_recovery(const FitConfig& config, const RecoveryOptions& opti
       break;
     }
     const FitResult& r = *fits[i];
-    const std::string which = "seed " + std::to_string(seed) + " of " + std::to_string(options.seeds);
     if (!r.statistics.complete && !(options.stop && options.stop->load())) {
-      out.warnings.push_back(which + ": the fit ran out of budget before converging (" + r.statistics.termination +
+      out.warnings.push_back(which(seed) + ": the fit ran out of budget before converging (" + r.statistics.termination +
                              "); its values count as they are");
     }
     out.seeds = seed;
