@@ -58,8 +58,15 @@ case $what in
       [ "$entries" -ge 40 ] && break
       sleep 0.05
     done
-    rank2=$(pgrep -f "$exe fit $config -o $out" | while read -r pid; do
-      tr '\0' '\n' < "/proc/$pid/environ" 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=2' && echo "$pid"; done | head -1 || true)
+    # Its pid from /proc (no procps needed): the process of this fit whose
+    # environment says rank 2.
+    rank2=""
+    for dir in /proc/[0-9]*; do
+      tr '\0' ' ' < "$dir/cmdline" 2>/dev/null | grep -q -- "fit $config -o $out" || continue
+      tr '\0' '\n' < "$dir/environ" 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=2' || continue
+      rank2=${dir#/proc/}
+      break
+    done
     [ -n "$rank2" ] || { echo "FAIL: rank 2 not found (the fit ended before the kill?)" >&2; exit 1; }
     kill -9 "$rank2"
     status=0
