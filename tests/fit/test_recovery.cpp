@@ -39,7 +39,7 @@ fs::path write_config(const fs::path& dir, const json& extra_parameters) {
   return dir;
 }
 
-fit::RecoveryResult recover(const fs::path& dir, double noise, int seeds) {
+fit::RecoveryResult recover(const fs::path& dir, double noise, int seeds, const std::string& cache_folder = "") {
   const fit::FitConfig config = fit::read_fit_config((dir / "fit.json").string());
   fit::RecoveryOptions options;
   options.truth = {{"hamaker.substrate.A_J", 1e-19}, {"hamaker.tip.A_J", 1e-18}};
@@ -47,7 +47,15 @@ fit::RecoveryResult recover(const fs::path& dir, double noise, int seeds) {
   options.seeds = seeds;
   options.work_dir = (dir / "curves").string();
   options.threads = 2;
+  options.cache_folder = cache_folder;
   return fit::run_recovery(config, options);
+}
+
+long cache_entries(const fs::path& dir) {
+  long n = 0;
+  if (!fs::exists(dir)) return 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) n += entry.path().extension() == ".run";
+  return n;
 }
 
 }  // namespace
@@ -119,4 +127,22 @@ TEST(Recovery, ASeedOutOfBudgetIsNamed) {
     });
     EXPECT_TRUE(named) << seed;
   }
+}
+
+// With an evaluation cache, each seed's fit keeps its own (cache/seed<N>),
+// so that its wall time stays the cost of one fit; run again, the recovery
+// reads every run from those caches and gives the same fitted values bit for bit.
+TEST(Recovery, EachSeedKeepsItsOwnCacheAndARerunReplaysIt) {
+  const test::ScratchDir scratch("recovery_cache");
+  const fs::path dir = write_config(scratch.path(), json::object());
+  const std::string cache = (scratch.path() / "cache").string();
+  const fit::RecoveryResult first = recover(dir, 1e-11, 2, cache);
+  const long seed1 = cache_entries(scratch.path() / "cache" / "seed1"), seed2 = cache_entries(scratch.path() / "cache" / "seed2");
+  EXPECT_GT(seed1, 0);
+  EXPECT_GT(seed2, 0);
+  EXPECT_EQ(cache_entries(scratch.path() / "cache"), seed1 + seed2);  // nothing outside the seeds' folders
+  const fit::RecoveryResult again = recover(dir, 1e-11, 2, cache);
+  EXPECT_EQ(cache_entries(scratch.path() / "cache"), seed1 + seed2);  // no run that was not there before
+  ASSERT_EQ(first.parameters.size(), again.parameters.size());
+  for (std::size_t p = 0; p < first.parameters.size(); ++p) EXPECT_EQ(first.parameters[p].fitted, again.parameters[p].fitted);
 }
