@@ -1,8 +1,9 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N]
-(without a threshold, the fitter's default: 5 times the noise)"""
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS]]]
+(without a threshold, the fitter's default: 5 times the noise; TRANSFORM the
+residual's feature_transform, "none" or "asinh"; INTERVALS "wald" or "profile")"""
 import json
 import os
 import sys
@@ -11,6 +12,8 @@ from highest import highest
 
 study, rep, members, n, evaluations = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
 threshold = float(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[6] else None
+transform = sys.argv[7] if len(sys.argv) > 7 and sys.argv[7] else "none"
+intervals = sys.argv[8] if len(sys.argv) > 8 and sys.argv[8] else "wald"
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
 
 
@@ -19,14 +22,15 @@ def config(ensemble):
         "description": "population-recovery study: " + ("ensemble" if ensemble else "naive single-aggregate") + " fit",
         "scene": os.path.join(study, "scene.json"),
         "curves": [{"files": "../curves/*.csv", "axis": "time", "noise_N": 1e-11}],
-        "residual": {"kind": "features", "features": features},
+        "residual": {"kind": "features", "features": features, "feature_transform": transform},
         "parameters": {
             "necks.e_crit.mean_J": {"initial": 3e-22, "lower": 2e-23, "upper": 2e-21, "scale": "log"},
             "hamaker.tip.A_J": {"initial": 3e-18, "lower": 2e-19, "upper": 2e-17, "scale": "log"},
         },
         # A coarse global search of the box, then a local refinement.
         "optimizer": {"pipeline": [{"method": "GN_DIRECT_L", "max_evaluations": evaluations},
-                                   {"method": "LN_BOBYQA", "max_evaluations": 10}], "covariance": True},
+                                   {"method": "LN_BOBYQA", "max_evaluations": 10}], "covariance": True,
+                      "intervals": intervals},
     }
     if ensemble:
         c["ensemble"] = {"generate": {"n": n, "df": 1.8, "kf": 1.3, "seeds": list(range(1, members + 1))},

@@ -12,7 +12,8 @@
 # Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (GN_DIRECT_L
 # evaluations per fit before 10 of LN_BOBYQA, 30), THRESHOLD (the rupture
 # threshold of the features, N, 2e-10 = 20 noise levels; empty: the fitter's
-# default of 5 noise levels), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
+# default of 5 noise levels), TRANSFORM (the features' transform, none or
+# asinh), INTERVALS (wald or profile), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -23,6 +24,8 @@ members=${MEMBERS:-8}
 curves=${CURVES:-10}
 evals=${EVALS:-30}
 threshold=${THRESHOLD-2e-10}
+transform=${TRANSFORM:-none}
+intervals=${INTERVALS:-wald}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=$here/runs
@@ -53,7 +56,7 @@ for r in $(seq 1 "$reps"); do
     fi
   done
   [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
-  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold"
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals"
   for kind in ensemble naive; do
     [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
   done

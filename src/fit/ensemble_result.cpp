@@ -79,6 +79,9 @@ EnsembleResult ensemble_result(const Objective& objective, const Evaluation& bes
   const std::vector<Eigen::Index> rows = members_that_ran(best);
   if (best.member_features.empty() || rows.size() < 2) return out;
   out.log_det = best.log_det;
+  out.feature_transform = model.config().residual.feature_transform;
+  const bool linear = out.feature_transform == "none";
+  const double own = 1.0 + 1.0 / static_cast<double>(rows.size());
   for (std::size_t k = 0; k < model.curves(); ++k) {
     const PreparedCurve& c = model.curve(k);
     const EnsembleGaussian g = ensemble_gaussian(best.member_features[k](rows, Eigen::all));
@@ -89,12 +92,21 @@ EnsembleResult ensemble_result(const Objective& objective, const Evaluation& bes
       f.curve = c.spec.file;
       f.name = c.residual_features[i];
       const double s = c.feature_sigma.at(f.name);
-      for (Eigen::Index m = 0; m < best.member_features[k].rows(); ++m) f.members.push_back(s * best.member_features[k](m, col));
+      for (Eigen::Index m = 0; m < best.member_features[k].rows(); ++m)
+        f.members.push_back(model.unscaled_feature(k, f.name, best.member_features[k](m, col)));
       f.measured = c.features.at(f.name);
-      f.mean = s * g.mean[col];
-      f.geometric_sd = s * std::sqrt(g.geometric(col, col));
       f.measurement_sd = s;
-      f.total_sd = s * std::sqrt(g.covariance(col, col));
+      if (linear) {
+        f.mean = s * g.mean[col];
+        f.geometric_sd = s * std::sqrt(g.geometric(col, col));
+        f.total_sd = s * std::sqrt(g.covariance(col, col));
+      } else {
+        // The likelihood's Gaussian lives in asinh units; the report gives
+        // the members' own mean and spread, in the feature's units.
+        f.mean = finite_mean(f.members);
+        f.geometric_sd = std::sqrt(own) * finite_sd(f.members);
+        f.total_sd = std::hypot(f.geometric_sd, s);
+      }
       out.features.push_back(f);
     }
   }

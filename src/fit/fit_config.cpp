@@ -265,6 +265,9 @@ ResidualSpec read_residual(const JsonObject& r, const std::vector<CurveSpec>& cu
   res.rupture_threshold_N = r.number_or("rupture_threshold_N", 0.0, Range::non_negative());
   res.loss = r.string_or("loss", "none", {"none", "huber", "cauchy", "soft_l1"});
   res.loss_scale = r.number_or("loss_scale", 1.0, Range::positive());
+  res.feature_transform = r.string_or("feature_transform", "none", {"none", "asinh"});
+  if (res.feature_transform != "none" && res.kind != ResidualKind::Features)
+    throw r.error("feature_transform", "applies to the features residual only (\"kind\": \"features\")");
   r.finish();
   return res;
 }

@@ -267,24 +267,41 @@ afm::Scene ForwardModel::scene(std::size_t k, const Eigen::VectorXd& theta, int 
 
 namespace {
 
-// A curve's residual features from `values`, each in units of its scale.
-Eigen::VectorXd in_feature_scales(const PreparedCurve& c, const std::map<std::string, double>& values) {
+// A curve's residual features from `values`, each in units of its scale
+// (and through asinh when `asinh`).
+Eigen::VectorXd in_feature_scales(const PreparedCurve& c, const std::map<std::string, double>& values, bool asinh) {
   Eigen::VectorXd out(static_cast<Eigen::Index>(c.residual_features.size()));
   for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
     const std::string& name = c.residual_features[i];
-    out[static_cast<Eigen::Index>(i)] = values.at(name) / c.feature_sigma.at(name);
+    const double x = values.at(name) / c.feature_sigma.at(name);
+    out[static_cast<Eigen::Index>(i)] = asinh ? std::asinh(x) : x;
   }
   return out;
 }
 
 }  // namespace
 
+bool ForwardModel::asinh_features() const { return config_.residual.feature_transform == "asinh"; }
+
 Eigen::VectorXd ForwardModel::scaled_features(std::size_t k, const ModelCurve& model) const {
-  return in_feature_scales(curves_[k], model.features);
+  return in_feature_scales(curves_[k], model.features, asinh_features());
 }
 
 Eigen::VectorXd ForwardModel::scaled_measured(std::size_t k) const {
-  return in_feature_scales(curves_[k], curves_[k].features);
+  return in_feature_scales(curves_[k], curves_[k].features, asinh_features());
+}
+
+Eigen::VectorXd ForwardModel::measurement_variance(std::size_t k) const {
+  Eigen::VectorXd out = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(curves_[k].residual_features.size()));
+  if (!asinh_features()) return out;
+  const Eigen::VectorXd x = in_feature_scales(curves_[k], curves_[k].features, false);
+  for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = 1.0 / (1.0 + x[i] * x[i]);
+  return out;
+}
+
+double ForwardModel::unscaled_feature(std::size_t k, const std::string& name, double scaled) const {
+  const double s = curves_[k].feature_sigma.at(name);
+  return asinh_features() ? s * std::sinh(scaled) : s * scaled;
 }
 
 ModelCurve ForwardModel::model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const {
@@ -332,7 +349,11 @@ std::string axis_range_warning(const PreparedCurve& curve, const ModelCurve& mod
 Eigen::VectorXd ForwardModel::residuals(std::size_t k, const ModelCurve& model) const {
   const PreparedCurve& c = curves_[k];
   Eigen::VectorXd r(static_cast<Eigen::Index>(residual_count(k)));
-  if (config_.residual.kind == ResidualKind::Features) {
+  if (config_.residual.kind == ResidualKind::Features && asinh_features()) {
+    // In units of the measurement's own spread there: for a model near the
+    // measured value the same as below, far from it logarithmic.
+    r = (scaled_features(k, model) - scaled_measured(k)).cwiseQuotient(measurement_variance(k).cwiseSqrt());
+  } else if (config_.residual.kind == ResidualKind::Features) {
     for (std::size_t i = 0; i < c.residual_features.size(); ++i) {
       const std::string& name = c.residual_features[i];
       r[static_cast<Eigen::Index>(i)] = (model.features.at(name) - c.features.at(name)) / c.feature_sigma.at(name);

@@ -150,13 +150,28 @@ WhitenedResiduals Objective::whiten(const Evaluation& e, const Evaluation* white
     out.residuals.setConstant(kFailedResidual);
     return out;
   }
+  // Every curve's features side by side (the residual's order): one Gaussian,
+  // since the curves' means come from the same members (likelihood.hpp).
+  Eigen::MatrixXd stacked_w(static_cast<Eigen::Index>(rows_w.size()), out.residuals.size());
+  Eigen::MatrixXd stacked_e(static_cast<Eigen::Index>(rows_e.size()), out.residuals.size());
+  FeatureColumns columns;
   for (std::size_t k = 0; k < model_.curves(); ++k) {
-    const EnsembleGaussian g = ensemble_gaussian(w.member_features[k](rows_w, Eigen::all));
-    const Eigen::VectorXd mean = e.member_features[k](rows_e, Eigen::all).colwise().mean().transpose();
-    out.residuals.segment(static_cast<Eigen::Index>(offsets_[k]), static_cast<Eigen::Index>(model_.residual_count(k))) =
-        whitened_residual(g, mean, model_.scaled_measured(k));
-    out.log_det += g.log_det;
+    const auto at = static_cast<Eigen::Index>(offsets_[k]);
+    const auto width = static_cast<Eigen::Index>(model_.residual_count(k));
+    stacked_w.middleCols(at, width) = w.member_features[k](rows_w, Eigen::all);
+    stacked_e.middleCols(at, width) = e.member_features[k](rows_e, Eigen::all);
+    out.residuals.segment(at, width) = model_.scaled_measured(k);
+    for (const std::string& name : model_.curve(k).residual_features) {
+      columns.curve.push_back(static_cast<int>(k));
+      columns.feature.push_back(name);
+    }
+    const Eigen::VectorXd variance = model_.measurement_variance(k);
+    columns.measurement_variance.insert(columns.measurement_variance.end(), variance.begin(), variance.end());
   }
+  const EnsembleGaussian g = ensemble_gaussian(stacked_w, columns);
+  const Eigen::VectorXd mean = stacked_e.colwise().mean().transpose();
+  out.residuals = whitened_residual(g, mean, out.residuals);
+  out.log_det = g.log_det;
   return out;
 }
 

@@ -22,7 +22,11 @@ std::string ensemble_markdown(const EnsembleResult& e) {
         std::to_string(e.runs_per_evaluation) + " forward runs per evaluation); at least " +
         std::to_string(e.min_members) + " must run. The likelihood is Gaussian in the features, with "
         "Sigma = Sigma_meas + Sigma_geo (fits/README.md, \"Ensemble likelihood\"): ln det Sigma = " + num(e.log_det) +
-        " (features in units of their scales), shrinkage lambda = " + num(e.shrinkage) + ".\n\n";
+        " (features in units of their scales" + (e.feature_transform == "asinh" ? ", through asinh" : "") +
+        "), shrinkage lambda = " + num(e.shrinkage) + ".\n\n";
+  if (e.feature_transform == "asinh")
+    md += "The features enter the likelihood as asinh(f / s) (`residual.feature_transform`), so its Gaussian is one "
+          "in those units; the table gives the members' mean and spread in the features' own units.\n\n";
   md += "| member | probe particle |\n|---|---|\n";
   for (std::size_t m = 0; m < e.members.size(); ++m)
     md += "| " + e.members[m] + " | " + std::to_string(e.probe_particles[m]) + " |\n";

@@ -167,6 +167,7 @@ void write_ensemble(const Checker& check, hid_t file, const EnsembleResult& e) {
   int_attribute(check, group.get(), "min_members", e.min_members);
   int_attribute(check, group.get(), "runs_per_evaluation", e.runs_per_evaluation);
   double_attribute(check, group.get(), "log_det", e.log_det);
+  string_attribute(check, group.get(), "feature_transform", e.feature_transform);
   doubles(check, group.get(), "probe_particles", std::vector<double>(e.probe_particles.begin(), e.probe_particles.end()));
   std::vector<std::string> curves, names;
   std::vector<double> measured, mean, geometric, measurement, total, values;

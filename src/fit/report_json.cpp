@@ -46,6 +46,7 @@ json ensemble_json(const EnsembleResult& e) {
           {"runs_per_evaluation", e.runs_per_evaluation},
           {"log_det", number(e.log_det)},
           {"shrinkage", number(e.shrinkage)},
+          {"feature_transform", e.feature_transform},
           {"cache_folder", e.cache_folder},
           {"features", std::move(features)},
           {"population", std::move(population)},

@@ -95,6 +95,51 @@ TEST(EnsembleLikelihood, FewMembersKeepOnlyTheVariances) {
   EXPECT_DOUBLE_EQ(g.covariance(2, 2), 1.0 + 1.5 * 4.5);
 }
 
+// Three curves of one sample against four members with one feature at 0, 1,
+// 2, 3 (mean mu = 1.5, sample variance s = 5/3), measured y = 0.5, 2, 4. The
+// curves' geometric draws are independent, Sigma = 1 + s each, but they share
+// the error of the 4-member mean, D = s/4. The joint Gaussian then factors
+// (Helmert) into the scatter about the measured mean ybar and the mean's
+// misfit: sum (y_j - ybar)^2 / Sigma + 2 ln Sigma + 3 (ybar - mu)^2 /
+// (Sigma + 3 D) + ln(Sigma + 3 D) = 5.97982... Treating the curves as
+// independent, each with 1 + (1 + 1/4) s, would give 5.81047.
+TEST(EnsembleLikelihood, CurvesOfOneSampleShareTheErrorOfTheEnsembleMean) {
+  Eigen::MatrixXd f(4, 3);
+  for (int m = 0; m < 4; ++m) f.row(m).setConstant(m);
+  const fit::FeatureColumns columns{{0, 1, 2}, {"max_pull_force_N", "max_pull_force_N", "max_pull_force_N"}};
+  const fit::EnsembleGaussian g = fit::ensemble_gaussian(f, columns);
+  const Eigen::Vector3d y(0.5, 2.0, 4.0);
+  const double s = 5.0 / 3.0, sigma = 1.0 + s, shared = s / 4.0, ybar = 6.5 / 3.0;
+  const double helmert = ((0.5 - ybar) * (0.5 - ybar) + (2.0 - ybar) * (2.0 - ybar) + (4.0 - ybar) * (4.0 - ybar)) / sigma +
+                         2.0 * std::log(sigma) + 3.0 * (ybar - 1.5) * (ybar - 1.5) / (sigma + 3.0 * shared) +
+                         std::log(sigma + 3.0 * shared);
+  EXPECT_NEAR(helmert, 5.979824989860404, 1e-12);
+  const Eigen::VectorXd r = fit::whitened_residual(g, g.mean, y);
+  EXPECT_NEAR(r.squaredNorm() + g.log_det, helmert, 1e-12);
+  EXPECT_NEAR(g.covariance(0, 1), shared, 1e-14);
+  EXPECT_NEAR(g.covariance(0, 0), 1.0 + 1.25 * s, 1e-14);
+}
+
+// Two curves with two features each: between different features the
+// covariance is shrunk by 1 - lambda as within one curve, also across curves
+// (lambda = min(1, 2/4) = 1/2 with 4 members), while one feature's covariance
+// across the two curves is kept whole. Members on the diagonal: every sample
+// covariance is 5/3.
+TEST(EnsembleLikelihood, AcrossCurvesOnlyCovariancesOfDifferentFeaturesAreShrunk) {
+  Eigen::MatrixXd f(4, 4);
+  for (int m = 0; m < 4; ++m) f.row(m).setConstant(m);
+  const fit::FeatureColumns columns{{0, 0, 1, 1}, {"a", "b", "a", "b"}};
+  const fit::EnsembleGaussian g = fit::ensemble_gaussian(f, columns);
+  const double s = 5.0 / 3.0;
+  EXPECT_NEAR(g.geometric(0, 1), 1.25 * 0.5 * s, 1e-14);  // curve 0: a with b
+  EXPECT_NEAR(g.geometric(0, 2), 0.25 * s, 1e-14);        // a in curve 0 with a in curve 1
+  EXPECT_NEAR(g.geometric(0, 3), 0.25 * 0.5 * s, 1e-14);  // a in curve 0 with b in curve 1
+  // One curve alone is the one-curve formula, bit for bit.
+  const fit::EnsembleGaussian one = fit::ensemble_gaussian(f.leftCols(2));
+  const fit::EnsembleGaussian labelled = fit::ensemble_gaussian(f.leftCols(2), fit::FeatureColumns{{0, 0}, {"a", "b"}});
+  EXPECT_EQ(one.covariance, labelled.covariance);
+}
+
 // The sawtooth of test_fitter.cpp (three ruptures of 0.6, 0.5 and 0.6 nN
 // over a 14 nm axis): sorted drops 0.5, 0.6, 0.6 nN, so q10 = 0.5 + 0.2 x 0.1
 // = 0.52 nN, q50 = q90 = max = 0.6 nN, and 3 ruptures / 0.014 um = 214.29 per um.
@@ -211,6 +256,56 @@ TEST_F(Ensemble, IdenticalMembersGiveThePlainFeatureResidual) {
   ASSERT_EQ(e.residuals.size(), p.residuals.size());
   for (Eigen::Index i = 0; i < e.residuals.size(); ++i) EXPECT_NEAR(e.residuals[i], p.residuals[i], 1e-12) << i;
   EXPECT_NEAR(e.cost, p.cost, 1e-11);
+}
+
+// With residual.feature_transform "asinh" a feature f of scale s enters as
+// asinh(f / s), with the measurement variance of that at the measured y,
+// 1 / (1 + (y / s)^2). Two identical members leave Sigma = that diagonal, so
+// ln det Sigma = -sum ln(1 + (y / s)^2), and the whitened residuals are the
+// plain asinh fit's, (asinh(m / s) - asinh(y / s)) sqrt(1 + (y / s)^2),
+// computed here from the untransformed residual (m - y) / s.
+TEST_F(Ensemble, AsinhFeaturesUseTheMeasurementVarianceAtTheMeasuredValue) {
+  const json members = {{"members", {member("p100.xyz"), member("p100.xyz")}}};
+  json with_asinh = base_config(members);
+  with_asinh["residual"]["feature_transform"] = "asinh";
+  const fit::FitConfig ensemble = fit::read_fit_config(write_config("identical_asinh", with_asinh));
+  json plain = base_config(nullptr);
+  plain["scene_overrides"]["aggregate.file"] = (dir_ / "p100.xyz").string();
+  const fit::FitConfig linear = fit::read_fit_config(write_config("single_linear", plain));
+  plain["residual"]["feature_transform"] = "asinh";
+  const fit::FitConfig single = fit::read_fit_config(write_config("single_asinh", plain));
+  const fit::Evaluation e = start(ensemble), a = start(single), p = start(linear);
+  const fit::ForwardModel model(single);
+  const Eigen::VectorXd y = model.scaled_measured(0);  // asinh(y / s)
+  double log_det = 0.0;
+  ASSERT_EQ(e.residuals.size(), 2);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    const double ys = std::sinh(y[i]), ms = p.residuals[i] + ys;
+    log_det -= std::log(1.0 + ys * ys);
+    const double expected = (std::asinh(ms) - std::asinh(ys)) * std::sqrt(1.0 + ys * ys);
+    EXPECT_NEAR(a.residuals[i], expected, 1e-9 * (1.0 + std::abs(expected))) << i;
+    EXPECT_NEAR(e.residuals[i], expected, 1e-9 * (1.0 + std::abs(expected))) << i;
+  }
+  EXPECT_NEAR(e.log_det, log_det, 1e-12);
+}
+
+// feature_transform belongs to the features residual, and has two values.
+TEST_F(Ensemble, FeatureTransformIsCheckedAtReading) {
+  json pointwise = base_config(nullptr);
+  pointwise["residual"] = {{"kind", "pointwise"}, {"feature_transform", "asinh"}};
+  const auto message = [&](const json& c, const std::string& name) {
+    try {
+      fit::read_fit_config(write_config(name, c));
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_TRUE(contains(message(pointwise, "transform_pointwise"), "residual.feature_transform")) << message(pointwise, "transform_pointwise");
+  json unknown = base_config(nullptr);
+  unknown["residual"]["feature_transform"] = "log";
+  const std::string m = message(unknown, "transform_unknown");
+  EXPECT_TRUE(contains(m, "residual.feature_transform") && contains(m, "asinh")) << m;
 }
 
 // Members that differ: the cost is the whitened chi-square plus ln det Sigma,

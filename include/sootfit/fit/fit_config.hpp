@@ -51,6 +51,10 @@ struct ResidualSpec {
   std::map<std::string, double> feature_sigmas;  // overrides of the default scales
   double rupture_threshold_N = 0.0;              // 0: 5 noise levels
   std::string loss = "none";                     // none, huber, cauchy, soft_l1
+  // "none": a feature f enters as f / s (s its scale); "asinh": as
+  // asinh(f / s), linear within a few scales and logarithmic beyond, for
+  // features whose spread over aggregates is heavy-tailed (fits/README.md).
+  std::string feature_transform = "none";
   double loss_scale = 1.0;                       // in units of sigma
 };
 

@@ -139,7 +139,8 @@ struct EnsembleResult {
   int min_members = 0;
   std::vector<std::string> unstable;   // members that became unstable, with in how many evaluations
   long runs_per_evaluation = 0;        // scene groups x members
-  double log_det = kUnknown;           // sum over curves of ln det Sigma (features in units of their scales)
+  double log_det = kUnknown;           // ln det Sigma of all curves' features (in units of their scales)
+  std::string feature_transform = "none";  // the residual's: "none" (f / s) or "asinh" (asinh(f / s))
   double shrinkage = kUnknown;         // lambda of likelihood.hpp at the reported point
   std::string cache_folder;            // generated members: where they are kept
   std::vector<EnsembleFeatureResult> features;

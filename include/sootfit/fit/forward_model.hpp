@@ -101,9 +101,15 @@ class ForwardModel {
   // The same as a self-contained forward-run request (forward_run.hpp).
   RunRequest request(std::size_t k, const Eigen::VectorXd& theta, int member = -1) const;
   // Curve k's residual features of a model curve, and the measured ones, in
-  // units of their scales (feature_sigma): what the ensemble likelihood compares.
+  // units of their scales s (feature_sigma), f / s or asinh(f / s) (the
+  // residual's feature_transform): what the ensemble likelihood compares.
   Eigen::VectorXd scaled_features(std::size_t k, const ModelCurve& model) const;
   Eigen::VectorXd scaled_measured(std::size_t k) const;
+  // The measurement variance of each of those at the measured value: 1, or
+  // 1 / (1 + (y / s)^2) for asinh (its slope squared).
+  Eigen::VectorXd measurement_variance(std::size_t k) const;
+  // A value in those units back in the feature's own (f = s x or s sinh x).
+  double unscaled_feature(std::size_t k, const std::string& name, double scaled) const;
   // The model curve of a finished run of curve k's scene at theta.
   ModelCurve model_curve(std::size_t k, const Eigen::VectorXd& theta, const afm::ExperimentResult& run) const;
   // Residuals of curve k: (model - measured) / sigma, pointwise or per feature.
@@ -113,6 +119,8 @@ class ForwardModel {
   std::vector<FeatureComparison> feature_comparison(std::size_t k, const ModelCurve& model) const;
 
  private:
+  bool asinh_features() const;
+
   const FitConfig& config_;
   std::vector<PreparedCurve> curves_;
   std::vector<EnsembleMember> members_;

@@ -15,6 +15,20 @@
 // full rank whenever every variance is), and (1 + 1/M) adds the variance of
 // the ensemble mean itself. The residual is r = L^{-1} (mu - y), Sigma = L L^T,
 // and the cost is r^T r + ln det Sigma (-2 ln likelihood up to d ln 2 pi).
+//
+// Several curves are one Gaussian over all their features side by side,
+// because their model means come from the same members: each curve's
+// geometric draw is its own (different aggregates under the tip), but the
+// error of the M-member mean is shared. With T_lambda the shrunk sample
+// covariance of the stacked member vectors (covariances between two
+// different features shrunk by 1 - lambda, those of one feature, in any two
+// curves, kept):
+//
+//   Sigma_jk = delta_jk (I + T_lambda,jj) + (1/M) T_lambda,jk
+//
+// One curve gives the formula above. N curves of one sample compare their
+// mean with the ensemble's to within Sigma/N + S/M, not Sigma (1 + 1/M) / N.
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -23,7 +37,7 @@ namespace sootfit::fit {
 
 struct EnsembleGaussian {
   Eigen::VectorXd mean;        // mu
-  Eigen::MatrixXd geometric;   // (1 + 1/M) S_lambda
+  Eigen::MatrixXd geometric;   // (1 + 1/M) S_lambda (several curves: the blocks above)
   Eigen::MatrixXd covariance;  // Sigma = I + geometric
   Eigen::MatrixXd cholesky;    // lower L, Sigma = L L^T
   double log_det = 0.0;        // ln det Sigma
@@ -33,7 +47,21 @@ struct EnsembleGaussian {
 // The shrinkage weight lambda for M members and d features.
 double shrinkage_weight(int members, int features);
 
-// members: one row per member (features in units of their scales), at least 2 rows.
+// What each column of a stacked member matrix holds.
+struct FeatureColumns {
+  std::vector<int> curve;            // the curve it belongs to
+  std::vector<std::string> feature;  // the feature's name
+  // Sigma_meas's diagonal in these units; empty: 1 each (features in units
+  // of their measurement scales).
+  std::vector<double> measurement_variance;
+};
+
+// members: one row per member (features in units of their scales), at least
+// 2 rows; columns: one entry per column of members. lambda uses the largest
+// number of features of one curve.
+EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members, const FeatureColumns& columns);
+
+// One curve, its columns distinct features.
 EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members);
 
 // r = L^{-1} (mean - measured).
