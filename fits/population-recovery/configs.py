@@ -1,9 +1,10 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS]]]
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS [COV_STEP]]]]
 (without a threshold, the fitter's default: 5 times the noise; TRANSFORM the
-residual's feature_transform, "none" or "asinh"; INTERVALS "wald" or "profile")"""
+residual's feature_transform, "none" or "asinh"; INTERVALS "wald" or "profile";
+COV_STEP the covariance's difference step in scaled units, empty: the fitter's default)"""
 import json
 import os
 import sys
@@ -14,6 +15,7 @@ study, rep, members, n, evaluations = sys.argv[1], sys.argv[2], int(sys.argv[3])
 threshold = float(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[6] else None
 transform = sys.argv[7] if len(sys.argv) > 7 and sys.argv[7] else "none"
 intervals = sys.argv[8] if len(sys.argv) > 8 and sys.argv[8] else "wald"
+cov_step = float(sys.argv[9]) if len(sys.argv) > 9 and sys.argv[9] else None
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
 
 
@@ -40,6 +42,9 @@ def config(ensemble):
         # The naive fit: the ensemble's first aggregate alone, as a user with one guessed geometry would fit.
         c["scene_overrides"] = {"aggregate.file": os.path.join(rep, "naive", "seed1.xyz"), "aggregate.format": "xyz",
                                 "aggregate.length_unit_m": 1.4e-8, "protocol.probe_particle": highest(os.path.join(rep, "naive", "seed1.xyz"))}
+    if cov_step is not None:
+        # Rupture counts and drops change in jumps: difference over them.
+        c["optimizer"]["covariance_step"] = cov_step
     if threshold is not None:
         # A drop counts as a rupture above this threshold: well above the noise
         # of the synthetic curves (1e-11 N), whose wiggles must not count.

@@ -13,7 +13,10 @@
 # evaluations per fit before 10 of LN_BOBYQA, 30), THRESHOLD (the rupture
 # threshold of the features, N, 2e-10 = 20 noise levels; empty: the fitter's
 # default of 5 noise levels), TRANSFORM (the features' transform, none or
-# asinh), INTERVALS (wald or profile), JOBS (threads, 2), SOOTFIT_BUILD_DIR.
+# asinh), INTERVALS (wald or profile), COV_STEP (the covariance's difference
+# step in scaled units; empty: the fitter's default of 0.01), JOBS (threads,
+# 2), SOOTFIT_BUILD_DIR, RUNS (the folder of the runs, runs/), STUDY_MD
+# (the summary, study.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -26,9 +29,10 @@ evals=${EVALS:-30}
 threshold=${THRESHOLD-2e-10}
 transform=${TRANSFORM:-none}
 intervals=${INTERVALS:-wald}
+cov_step=${COV_STEP-}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
-runs=$here/runs
+runs=${RUNS:-$here/runs}
 mkdir -p "$runs"
 started=$(date +%s)
 for r in $(seq 1 "$reps"); do
@@ -56,10 +60,12 @@ for r in $(seq 1 "$reps"); do
     fi
   done
   [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
-  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals"
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals" "$cov_step"
   for kind in ensemble naive; do
     [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
   done
 done
-python3 "$here/summary.py" "$runs" "$reps" "$truth_mean" "$truth_tip" "$(( $(date +%s) - started ))" > "$here/study.md"
-cat "$here/study.md"
+study_md=${STUDY_MD:-$here/study.md}
+python3 "$here/summary.py" "$runs" "$reps" "$truth_mean" "$truth_tip" "$(( $(date +%s) - started ))" > "$study_md.tmp"
+mv "$study_md.tmp" "$study_md"
+cat "$study_md"

@@ -25,22 +25,7 @@ std::string text(double value) {
 }
 
 void check_options(const Scene& scene, const DepositionOptions& o) {
-  const std::string where = "deposition options";
-  if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
-    throw InputError(where, "speed_m_s", "expected a finite speed >= 0 (downwards), got " + text(o.speed_m_s));
-  if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
-    throw InputError(where, "start_gap_R", "expected a finite gap >= 0 in units of R, got " + text(o.start_gap_R));
-  if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
-    throw InputError(where, "ke_per_particle_J", "expected a positive, finite energy, got " + text(o.ke_per_particle_J));
-  if (o.rest_steps < 1) throw InputError(where, "rest_steps", "expected at least 1 step");
-  if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
-    throw InputError(where, "rest_displacement_m", "expected a positive, finite length, got " + text(o.rest_displacement_m));
-  if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
-    throw InputError(where, "max_time_s", "expected a positive, finite time, got " + text(o.max_time_s));
-  if (!std::isfinite(o.touching_gap_m))
-    throw InputError(where, "touching_gap_m", "expected a finite gap, got " + text(o.touching_gap_m));
-  if (o.rotation_vector_rad && !o.rotation_vector_rad->allFinite())
-    throw InputError(where, "rotation_vector_rad", "expected three finite numbers");
+  check_deposition_options(o);
   if (!scene.dem.substrate)
     throw InputError(scene.path, "substrate", "deposition needs a substrate to land on: the scene has no \"substrate\" block");
   if (!scene.dem.substrate->contact)
@@ -54,6 +39,27 @@ std::vector<dem::PairIndex> neck_pairs(const dem::Simulation& sim) {
 }
 
 }  // namespace
+
+void check_deposition_options(const DepositionOptions& o, const DepositionOptionNames& names) {
+  const auto fail = [&](const std::string& member, const std::string& expected) {
+    const auto name = names.names.find(member);
+    throw InputError(names.where, name == names.names.end() ? member : name->second, expected);
+  };
+  if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
+    fail("speed_m_s", "expected a finite speed >= 0 m/s (downwards), got " + text(o.speed_m_s));
+  if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
+    fail("start_gap_R", "expected a finite gap >= 0 in units of R, got " + text(o.start_gap_R));
+  if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
+    fail("ke_per_particle_J", "expected a positive, finite energy, got " + text(o.ke_per_particle_J));
+  if (o.rest_steps < 1) fail("rest_steps", "expected at least 1 step");
+  if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
+    fail("rest_displacement_m", "expected a positive, finite length, got " + text(o.rest_displacement_m));
+  if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
+    fail("max_time_s", "expected a positive, finite time, got " + text(o.max_time_s));
+  if (!std::isfinite(o.touching_gap_m)) fail("touching_gap_m", "expected a finite gap, got " + text(o.touching_gap_m));
+  if (o.rotation_vector_rad && !o.rotation_vector_rad->allFinite())
+    fail("rotation_vector_rad", "expected three finite numbers");
+}
 
 Eigen::Quaterniond random_rotation(std::uint64_t seed) {
   Random rng(seed);

@@ -118,18 +118,14 @@ void check(const DepositCliOptions& o) {
   if (o.n) check_fractal_target(generator_target(o, 14e-9), "");
   if (o.rotation && o.rotation_seed)
     throw InputError(kCommandLine, "--rotation", "give either --rotation or --rotation-seed, not both");
-  const afm::DepositionOptions& d = o.deposition;
-  if (!(d.speed_m_s >= 0.0) || !std::isfinite(d.speed_m_s))
-    throw InputError(kCommandLine, "--speed", "expected a finite speed >= 0 m/s (downwards), got " + number_text(d.speed_m_s));
-  if (!(d.start_gap_R >= 0.0) || !std::isfinite(d.start_gap_R))
-    throw InputError(kCommandLine, "--start-gap", "expected a finite gap >= 0 in units of R, got " + number_text(d.start_gap_R));
-  if (!(d.ke_per_particle_J > 0.0) || !std::isfinite(d.ke_per_particle_J))
-    throw InputError(kCommandLine, "--ke-per-particle-J", "expected a positive, finite energy, got " + number_text(d.ke_per_particle_J));
-  if (d.rest_steps < 1) throw InputError(kCommandLine, "--rest-steps", "expected at least 1 step");
-  if (!(d.rest_displacement_m > 0.0) || !std::isfinite(d.rest_displacement_m))
-    throw InputError(kCommandLine, "--rest-displacement-m", "expected a positive, finite length, got " + number_text(d.rest_displacement_m));
-  if (!(d.max_time_s > 0.0) || !std::isfinite(d.max_time_s))
-    throw InputError(kCommandLine, "--max-time-s", "expected a positive, finite time, got " + number_text(d.max_time_s));
+  afm::check_deposition_options(o.deposition, {kCommandLine,
+                                                {{"speed_m_s", "--speed"},
+                                                 {"start_gap_R", "--start-gap"},
+                                                 {"ke_per_particle_J", "--ke-per-particle-J"},
+                                                 {"rest_steps", "--rest-steps"},
+                                                 {"rest_displacement_m", "--rest-displacement-m"},
+                                                 {"max_time_s", "--max-time-s"},
+                                                 {"rotation_vector_rad", "--rotation"}}});
   io::format_from_extension(o.out);  // a known extension before any folder is made
   const std::string summary = summary_path_for(o.out).string();
   check_output_file("-o", o.out);

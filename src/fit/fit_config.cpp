@@ -363,6 +363,7 @@ FitConfig read_fit_config(const std::string& path) {
   config.threads = static_cast<int>(opt.integer_or("threads", 0, 0, 1024));
   config.covariance = opt.boolean_or("covariance", true);
   config.scale_covariance = opt.boolean_or("scale_covariance", true);
+  if (opt.has("covariance_step")) config.covariance_step = opt.number("covariance_step", Range{0.0, 1.0, true, false});
   config.profile_intervals = opt.string_or("intervals", "wald", {"wald", "profile"}) == "profile";
   if (config.profile_intervals && !config.covariance) {
     throw opt.error("intervals", "profile intervals start from the covariance's errors: they need \"covariance\": true");

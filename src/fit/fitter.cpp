@@ -303,6 +303,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
       if (stage.method == "ceres") step = stage.relative_step;
     }
     u = r.best_scaled;
+    if (config.covariance_step > 0.0) step = config.covariance_step;
     method += (method.empty() ? "" : " -> ") + stage.method;
     termination += (termination.empty() ? "" : "; ") + stage.method + ": " + r.termination;
     interrupted = interrupted || r.interrupted;

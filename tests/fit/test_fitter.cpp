@@ -537,6 +537,30 @@ TEST_F(Fitter, RejectsBadMultistartAndIntervalKeys) {
   EXPECT_TRUE(contains(m, "optimizer.intervals")) << m;
 }
 
+// optimizer.covariance_step sets the covariance's difference step: its runs
+// lie at u +- step around the reported point, so with log parameters each
+// perturbed value is the reported one times e^(+-0.25), whatever the last
+// stage (here BOBYQA, whose default would be 0.01). Out of (0, 1] it is refused.
+TEST_F(Fitter, CovarianceStepSetsTheDifferenceStep) {
+  json config = base_config(json::array({{{"method", "LN_BOBYQA"}, {"max_evaluations", 3}}}));
+  config["optimizer"]["covariance_step"] = 0.25;
+  const fit::FitResult r = fit("covariance_step", config);
+  const auto covariance = std::find_if(r.stages.begin(), r.stages.end(),
+                                       [](const fit::FitResult::Stage& s) { return s.name == "covariance"; });
+  ASSERT_NE(covariance, r.stages.end());
+  const std::vector<double>& centre = r.history_parameters[static_cast<std::size_t>(r.reported_evaluation)];
+  int at_step = 0;
+  for (std::size_t e = static_cast<std::size_t>(covariance->first_evaluation); e < r.history_parameters.size(); ++e) {
+    for (std::size_t k = 0; k < centre.size(); ++k) {
+      const double ratio = r.history_parameters[e][k] / centre[k];
+      if (std::abs(ratio - std::exp(0.25)) < 1e-9 || std::abs(ratio - std::exp(-0.25)) < 1e-9) ++at_step;
+    }
+  }
+  EXPECT_EQ(at_step, 4);  // two parameters, two sides each
+  config["optimizer"]["covariance_step"] = 0.0;
+  EXPECT_TRUE(contains(config_error("covariance_step_zero", config), "optimizer.covariance_step"));
+}
+
 // An unknown feature name must be refused like every other configuration
 // error: by read_fit_config (fit_config.hpp: "Reads and checks a fit
 // configuration; bad input throws InputError naming the file, the key and

@@ -18,7 +18,9 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -111,6 +113,17 @@ std::vector<dem::Vec3> place_rigidly(const std::vector<dem::Vec3>& x, const Eige
 
 RestingStats resting_stats(const std::vector<dem::Vec3>& x, double radius_m, double substrate_z_m,
                            double touching_gap_m);
+
+// How the errors of check_deposition_options name an option: `where` and
+// the option's name there (by its DepositionOptions member; unnamed members
+// keep their own name), e.g. the command line and its flags.
+struct DepositionOptionNames {
+  std::string where = "deposition options";
+  std::map<std::string, std::string> names;
+};
+
+// Throws InputError naming the first option out of range.
+void check_deposition_options(const DepositionOptions& options, const DepositionOptionNames& names = {});
 
 // Runs the deposition. Throws InputError (naming scene.path) when the scene
 // has no substrate or no substrate contact, or the options are out of range;

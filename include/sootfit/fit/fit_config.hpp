@@ -84,6 +84,9 @@ struct FitConfig {
   int threads = 0;                 // 0: all cores
   bool covariance = true;
   bool scale_covariance = true;    // errors scaled by sqrt(reduced chi-square), as lmfit's scale_covar
+  // The covariance's central-difference step in scaled units u; 0: the last
+  // Ceres stage's relative_step, or 0.01 without one.
+  double covariance_step = 0.0;
   bool profile_intervals = false;  // optimizer.intervals = "profile": profile-likelihood intervals too
   EnsembleSpec ensemble;           // the `ensemble` block (ensemble.hpp); enabled = false without one
 };
