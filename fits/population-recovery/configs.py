@@ -1,10 +1,11 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS [COV_STEP]]]]
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS [COV_STEP [FIRST_SEED]]]]]
 (without a threshold, the fitter's default: 5 times the noise; TRANSFORM the
 residual's feature_transform, "none" or "asinh"; INTERVALS "wald" or "profile";
-COV_STEP the covariance's difference step in scaled units, empty: the fitter's default)"""
+COV_STEP the covariance's difference step in scaled units, empty: the fitter's default;
+FIRST_SEED the seed of the first member, the others follow, 1 by default)"""
 import json
 import os
 import sys
@@ -16,6 +17,7 @@ threshold = float(sys.argv[6]) if len(sys.argv) > 6 and sys.argv[6] else None
 transform = sys.argv[7] if len(sys.argv) > 7 and sys.argv[7] else "none"
 intervals = sys.argv[8] if len(sys.argv) > 8 and sys.argv[8] else "wald"
 cov_step = float(sys.argv[9]) if len(sys.argv) > 9 and sys.argv[9] else None
+first_seed = int(sys.argv[10]) if len(sys.argv) > 10 and sys.argv[10] else 1
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
 
 
@@ -35,13 +37,13 @@ def config(ensemble):
                       "intervals": intervals},
     }
     if ensemble:
-        c["ensemble"] = {"generate": {"n": n, "df": 1.8, "kf": 1.3, "seeds": list(range(1, members + 1))},
+        c["ensemble"] = {"generate": {"n": n, "df": 1.8, "kf": 1.3, "seeds": list(range(first_seed, first_seed + members))},
                          "probe": "highest"}
         c["optimizer"]["scale_covariance"] = False  # Sigma models the scatter of the curves
     else:
         # The naive fit: the ensemble's first aggregate alone, as a user with one guessed geometry would fit.
-        c["scene_overrides"] = {"aggregate.file": os.path.join(rep, "naive", "seed1.xyz"), "aggregate.format": "xyz",
-                                "aggregate.length_unit_m": 1.4e-8, "protocol.probe_particle": highest(os.path.join(rep, "naive", "seed1.xyz"))}
+        c["scene_overrides"] = {"aggregate.file": os.path.join(rep, "naive", "first_member.xyz"), "aggregate.format": "xyz",
+                                "aggregate.length_unit_m": 1.4e-8, "protocol.probe_particle": highest(os.path.join(rep, "naive", "first_member.xyz"))}
     if cov_step is not None:
         # Rupture counts and drops change in jumps: difference over them.
         c["optimizer"]["covariance_step"] = cov_step

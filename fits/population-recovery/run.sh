@@ -3,18 +3,19 @@
 # repetition, CURVES synthetic measured curves from CURVES aggregates whose
 # seeds are not in the ensemble (1000 + 100 r + c), made at a known truth
 # (E_crit mean, A_tip) with noise; then the ensemble fit (MEMBERS generated
-# members, seeds 1..MEMBERS, probe highest, the rule of the synthetic
-# curves) and the naive fit (the one
-# aggregate of seed 1, probed at its highest particle) of the same curves in
-# population mode. study.md gets the coverage of both and the cost.
+# members with seeds of their own per repetition, MEMBERS (r - 1) + 1 ..
+# MEMBERS r with FIXED_MEMBERS unset, else 1..MEMBERS in every repetition;
+# probe highest, the rule of the synthetic curves) and the naive fit (the
+# ensemble's first aggregate alone, probed at its highest particle) of the
+# same curves in population mode. study.md gets the coverage of both and the cost.
 #
 # Usage: fits/population-recovery/run.sh [REPS]   (default 10)
-# Environment: N (particles, 10), MEMBERS (8), CURVES (10), EVALS (GN_DIRECT_L
+# Environment: N (particles, 10), MEMBERS (8), FIXED_MEMBERS (set: seeds 1..MEMBERS in every repetition), CURVES (10), EVALS (GN_DIRECT_L
 # evaluations per fit before 10 of LN_BOBYQA, 30), THRESHOLD (the rupture
 # threshold of the features, N, 2e-10 = 20 noise levels; empty: the fitter's
 # default of 5 noise levels), TRANSFORM (the features' transform, none or
 # asinh), INTERVALS (wald or profile), COV_STEP (the covariance's difference
-# step in scaled units; empty: the fitter's default of 0.01), JOBS (threads,
+# step in scaled units, 0.25; empty: the fitter's default of 0.01), JOBS (threads,
 # 2), SOOTFIT_BUILD_DIR, RUNS (the folder of the runs, runs/), STUDY_MD
 # (the summary, study.md).
 set -euo pipefail
@@ -29,7 +30,7 @@ evals=${EVALS:-30}
 threshold=${THRESHOLD-2e-10}
 transform=${TRANSFORM:-none}
 intervals=${INTERVALS:-wald}
-cov_step=${COV_STEP-}
+cov_step=${COV_STEP-0.25}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=${RUNS:-$here/runs}
@@ -59,8 +60,11 @@ for r in $(seq 1 "$reps"); do
       rm -f "$d/curves/curve_$seed.csv"
     fi
   done
-  [ -f "$d/naive/seed1.xyz" ] || "$exe" aggregate -n "$n" --seed 1 --format xyz -o "$d/naive/seed1.xyz" >/dev/null
-  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals" "$cov_step"
+  # The ensemble is part of what is repeated: each repetition draws its own
+  # members, so that the coverage counts the error of a finite ensemble too.
+  if [ -n "${FIXED_MEMBERS:-}" ]; then first=1; else first=$(( members * (r - 1) + 1 )); fi
+  [ -f "$d/naive/first_member.xyz" ] || "$exe" aggregate -n "$n" --seed "$first" --format xyz -o "$d/naive/first_member.xyz" >/dev/null
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals" "$cov_step" "$first"
   for kind in ensemble naive; do
     [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
   done
