@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 
 #include "sootfit/core/errors.hpp"
@@ -16,13 +15,6 @@ namespace sootfit::afm {
 namespace {
 
 using dem::Vec3;
-
-std::string text(double value) {
-  std::ostringstream o;
-  o.precision(6);
-  o << value;
-  return o.str();
-}
 
 void check_options(const Scene& scene, const DepositionOptions& o) {
   check_deposition_options(o);
@@ -46,17 +38,17 @@ void check_deposition_options(const DepositionOptions& o, const DepositionOption
     throw InputError(names.where, name == names.names.end() ? member : name->second, expected);
   };
   if (!(o.speed_m_s >= 0.0) || !std::isfinite(o.speed_m_s))
-    fail("speed_m_s", "expected a finite speed >= 0 m/s (downwards), got " + text(o.speed_m_s));
+    fail("speed_m_s", "expected a finite speed >= 0 m/s (downwards), got " + number_text(o.speed_m_s));
   if (!(o.start_gap_R >= 0.0) || !std::isfinite(o.start_gap_R))
-    fail("start_gap_R", "expected a finite gap >= 0 in units of R, got " + text(o.start_gap_R));
+    fail("start_gap_R", "expected a finite gap >= 0 in units of R, got " + number_text(o.start_gap_R));
   if (!(o.ke_per_particle_J > 0.0) || !std::isfinite(o.ke_per_particle_J))
-    fail("ke_per_particle_J", "expected a positive, finite energy, got " + text(o.ke_per_particle_J));
+    fail("ke_per_particle_J", "expected a positive, finite energy, got " + number_text(o.ke_per_particle_J));
   if (o.rest_steps < 1) fail("rest_steps", "expected at least 1 step");
   if (!(o.rest_displacement_m > 0.0) || !std::isfinite(o.rest_displacement_m))
-    fail("rest_displacement_m", "expected a positive, finite length, got " + text(o.rest_displacement_m));
+    fail("rest_displacement_m", "expected a positive, finite length, got " + number_text(o.rest_displacement_m));
   if (!(o.max_time_s > 0.0) || !std::isfinite(o.max_time_s))
-    fail("max_time_s", "expected a positive, finite time, got " + text(o.max_time_s));
-  if (!std::isfinite(o.touching_gap_m)) fail("touching_gap_m", "expected a finite gap, got " + text(o.touching_gap_m));
+    fail("max_time_s", "expected a positive, finite time, got " + number_text(o.max_time_s));
+  if (!std::isfinite(o.touching_gap_m)) fail("touching_gap_m", "expected a finite gap, got " + number_text(o.touching_gap_m));
   if (o.rotation_vector_rad && !o.rotation_vector_rad->allFinite())
     fail("rotation_vector_rad", "expected three finite numbers");
 }

@@ -303,7 +303,6 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
       if (stage.method == "ceres") step = stage.relative_step;
     }
     u = r.best_scaled;
-    if (config.covariance_step > 0.0) step = config.covariance_step;
     method += (method.empty() ? "" : " -> ") + stage.method;
     termination += (termination.empty() ? "" : "; ") + stage.method + ": " + r.termination;
     interrupted = interrupted || r.interrupted;
@@ -324,6 +323,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   const double n = static_cast<double>(s.n_data), p = static_cast<double>(s.n_variables);
   s.reduced_chi_square = s.n_data > s.n_variables ? s.chi_square / (n - p) : kUnknown;
 
+  if (config.covariance_step > 0.0) step = config.covariance_step;
   std::optional<CovarianceResult> cov;
   if (config.covariance && !interrupted) {
     out.stages.push_back({"covariance", objective.evaluations()});

@@ -44,12 +44,11 @@ EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& f, const FeatureColumn
       g.geometric(a, b) = (columns.curve[ua] == columns.curve[ub] ? own : shared) * shrunk;
     }
   }
-  g.covariance = Eigen::MatrixXd::Identity(d, d) + g.geometric;
-  if (!columns.measurement_variance.empty()) {
-    if (columns.measurement_variance.size() != static_cast<std::size_t>(d))
-      throw std::invalid_argument("ensemble_gaussian: one measurement variance per feature column expected");
-    for (Eigen::Index a = 0; a < d; ++a) g.covariance(a, a) = columns.measurement_variance[static_cast<std::size_t>(a)] + g.geometric(a, a);
-  }
+  if (!columns.measurement_variance.empty() && columns.measurement_variance.size() != static_cast<std::size_t>(d))
+    throw std::invalid_argument("ensemble_gaussian: one measurement variance per feature column expected");
+  g.covariance = g.geometric;
+  for (Eigen::Index a = 0; a < d; ++a)
+    g.covariance(a, a) += columns.measurement_variance.empty() ? 1.0 : columns.measurement_variance[static_cast<std::size_t>(a)];
   const Eigen::LLT<Eigen::MatrixXd> llt(g.covariance);
   g.cholesky = llt.matrixL();
   g.log_det = 2.0 * g.cholesky.diagonal().array().log().sum();
