@@ -1,11 +1,13 @@
 """Writes the two fit configurations of one repetition of the population-recovery
 study (run.sh): <rep>/ensemble/fit.json and <rep>/naive/fit.json, both fitting
 the mean E_crit and A_tip to every curve of <rep>/curves/ in population mode.
-Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS [COV_STEP [FIRST_SEED]]]]]
+Usage: configs.py STUDY_DIR REP_DIR MEMBERS N DIRECT_EVALUATIONS [RUPTURE_THRESHOLD_N [TRANSFORM [INTERVALS [COV_STEP [FIRST_SEED [GRID [LIKELIHOOD]]]]]]]
 (without a threshold, the fitter's default: 5 times the noise; TRANSFORM the
 residual's feature_transform, "none" or "asinh"; INTERVALS "wald" or "profile";
 COV_STEP the covariance's difference step in scaled units, empty: the fitter's default;
-FIRST_SEED the seed of the first member, the others follow, 1 by default)"""
+FIRST_SEED the seed of the first member, the others follow, 1 by default;
+GRID the points per parameter of a grid stage in place of GN_DIRECT_L, empty: none;
+LIKELIHOOD the ensemble's likelihood, "gaussian" or "moments", empty: gaussian)"""
 import json
 import os
 import sys
@@ -18,6 +20,8 @@ transform = sys.argv[7] if len(sys.argv) > 7 and sys.argv[7] else "none"
 intervals = sys.argv[8] if len(sys.argv) > 8 and sys.argv[8] else "wald"
 cov_step = float(sys.argv[9]) if len(sys.argv) > 9 and sys.argv[9] else None
 first_seed = int(sys.argv[10]) if len(sys.argv) > 10 and sys.argv[10] else 1
+grid = int(sys.argv[11]) if len(sys.argv) > 11 and sys.argv[11] else None
+likelihood = sys.argv[12] if len(sys.argv) > 12 and sys.argv[12] else "gaussian"
 features = ["max_pull_force_N", "rupture_count", "mean_rupture_drop_N", "max_rupture_drop_N", "impulse_of_detachment_N_s"]
 
 
@@ -36,9 +40,14 @@ def config(ensemble):
                                    {"method": "LN_BOBYQA", "max_evaluations": 10}], "covariance": True,
                       "intervals": intervals},
     }
+    if grid is not None:
+        # Every node of a grid over the box (the cost's wells are narrow), the
+        # best node polished, and the intervals from the grid's profile.
+        c["optimizer"]["pipeline"] = [{"method": "grid", "points_per_axis": grid},
+                                      {"method": "LN_BOBYQA", "max_evaluations": 20}]
     if ensemble:
         c["ensemble"] = {"generate": {"n": n, "df": 1.8, "kf": 1.3, "seeds": list(range(first_seed, first_seed + members))},
-                         "probe": "highest"}
+                         "probe": "highest", "likelihood": likelihood}
         c["optimizer"]["scale_covariance"] = False  # Sigma models the scatter of the curves
     else:
         # The naive fit: the ensemble's first aggregate alone, as a user with one guessed geometry would fit.

@@ -14,10 +14,12 @@
 # evaluations per fit before 10 of LN_BOBYQA, 30), THRESHOLD (the rupture
 # threshold of the features, N, 2e-10 = 20 noise levels; empty: the fitter's
 # default of 5 noise levels), TRANSFORM (the features' transform, none or
-# asinh), INTERVALS (wald or profile), COV_STEP (the covariance's difference
-# step in scaled units, 0.25; empty: the fitter's default of 0.01), JOBS (threads,
+# asinh; asinh), INTERVALS (wald, profile or grid), COV_STEP (the covariance's difference
+# step in scaled units, 1.0; empty: the fitter's default of 0.01), JOBS (threads,
 # 2), SOOTFIT_BUILD_DIR, RUNS (the folder of the runs, runs/), STUDY_MD
-# (the summary, study.md).
+# (the summary, study.md), GRID (points per parameter of a grid stage in place of
+# GN_DIRECT_L, with INTERVALS grid: the intervals from its profile; empty: none),
+# LIKELIHOOD (the ensemble's: gaussian or moments, fits/README.md; moments).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -28,9 +30,11 @@ members=${MEMBERS:-8}
 curves=${CURVES:-10}
 evals=${EVALS:-30}
 threshold=${THRESHOLD-2e-10}
-transform=${TRANSFORM:-none}
+transform=${TRANSFORM:-asinh}
 intervals=${INTERVALS:-wald}
-cov_step=${COV_STEP-0.25}
+cov_step=${COV_STEP-1.0}
+grid=${GRID-}
+likelihood=${LIKELIHOOD:-moments}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
 runs=${RUNS:-$here/runs}
@@ -64,7 +68,7 @@ for r in $(seq 1 "$reps"); do
   # members, so that the coverage counts the error of a finite ensemble too.
   if [ -n "${FIXED_MEMBERS:-}" ]; then first=1; else first=$(( members * (r - 1) + 1 )); fi
   [ -f "$d/naive/first_member.xyz" ] || "$exe" aggregate -n "$n" --seed "$first" --format xyz -o "$d/naive/first_member.xyz" >/dev/null
-  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals" "$cov_step" "$first"
+  python3 "$here/configs.py" "$here" "$d" "$members" "$n" "$evals" "$threshold" "$transform" "$intervals" "$cov_step" "$first" "$grid" "$likelihood"
   for kind in ensemble naive; do
     [ -f "$d/$kind/report.json" ] || "$exe" fit "$d/$kind/fit.json" -q -j "$jobs" >/dev/null || true
   done

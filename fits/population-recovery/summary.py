@@ -1,5 +1,6 @@
 """The table of the population-recovery study (run.sh): per fit kind, how often
-the 95 % interval of each parameter holds the truth, the mean estimate, and
+the 95 % interval of each parameter (the profile or grid-profile interval
+where the fit has one, else Wald's) holds the truth, the mean estimate, and
 the cost. Usage: summary.py RUNS_DIR REPS TRUTH_MEAN_J TRUTH_TIP_J WALL_SECONDS"""
 import json
 import os
@@ -20,7 +21,7 @@ for kind in ("ensemble", "naive"):
         inside, estimates = 0, []
         for j in reports:
             p = j["parameters"][name]
-            lo, hi = p["ci95"]
+            lo, hi = p.get("profile95", p["ci95"])  # a profile or grid-profile interval where there is one
             inside += lo is not None and hi is not None and lo <= value <= hi
             if p["value"] is not None:
                 estimates.append(p["value"])

@@ -127,6 +127,20 @@ EnsembleSpec read_ensemble(const JsonObject& block, const std::shared_ptr<const 
   e.probe_seed = static_cast<std::uint64_t>(block.integer_or("probe_seed", 1, 0, INT64_MAX));
   const auto m = static_cast<std::int64_t>(count);
   e.min_members = static_cast<int>(block.integer_or("min_members", std::max<std::int64_t>(2, m - m / 4), 2, m));
+  e.moments = block.string_or("likelihood", "gaussian", {"gaussian", "moments"}) == "moments";
+  if (e.moments) {
+    // The measured curves' scatter is the covariance: several curves of one
+    // sample, all measured and modelled alike.
+    if (config.curves.size() < 3)
+      throw block.error("likelihood", "\"moments\" compares the mean of several measured curves with the ensemble's: it needs at least 3 curves (a glob in population mode), found " +
+                                          std::to_string(config.curves.size()));
+    for (const CurveSpec& c : config.curves) {
+      if (c.scene_overrides != config.curves.front().scene_overrides || c.axis != config.curves.front().axis ||
+          c.offset_parameter != config.curves.front().offset_parameter)
+        throw block.error("likelihood", "\"moments\" needs curves of one sample, measured and modelled alike: " + c.file +
+                                            " has other scene overrides, axis or offset than " + config.curves.front().file);
+    }
+  }
   block.finish();
   return e;
 }

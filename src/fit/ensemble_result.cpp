@@ -80,6 +80,7 @@ EnsembleResult ensemble_result(const Objective& objective, const Evaluation& bes
   if (best.member_features.empty() || rows.size() < 2) return out;
   out.log_det = best.log_det;
   out.feature_transform = model.config().residual.feature_transform;
+  out.likelihood = model.config().ensemble.moments ? "moments" : "gaussian";
   const bool linear = out.feature_transform == "none";
   const double own = 1.0 + 1.0 / static_cast<double>(rows.size());
   for (std::size_t k = 0; k < model.curves(); ++k) {

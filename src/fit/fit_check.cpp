@@ -32,7 +32,9 @@ int breaks_before_tip(const afm::ExperimentResult& run) {
 // the curves.
 long stage_width(const StageSpec& stage, std::size_t parameters, std::size_t curves) {
   const bool ceres = stage.method == "ceres" || (stage.method == "multistart" && stage.local == "ceres");
-  const long points = ceres ? 2 * static_cast<long>(parameters) : std::max(1, stage.method == "multistart" ? 1 : stage.starts);
+  const long points = ceres ? 2 * static_cast<long>(parameters)
+                    : stage.method == "grid" ? stage.points_per_axis
+                                             : std::max(1, stage.method == "multistart" ? 1 : stage.starts);
   return points * static_cast<long>(curves);
 }
 

@@ -272,11 +272,28 @@ ResidualSpec read_residual(const JsonObject& r, const std::vector<CurveSpec>& cu
   return res;
 }
 
-StageSpec read_stage(const JsonObject& s) {
+// The grid's evaluations, points_per_axis^parameters; refused above this.
+constexpr long kMaxGridPoints = 100000;
+
+StageSpec read_stage(const JsonObject& s, std::size_t parameters) {
   StageSpec st;
   std::vector<std::string> methods = nlopt_method_names();
-  methods.insert(methods.begin(), {"ceres", "multistart"});
+  methods.insert(methods.begin(), {"ceres", "multistart", "grid"});
   st.method = s.string("method", methods);
+  if (st.method == "grid") {
+    // Its budget is its size: no max_evaluations, starts or tolerance.
+    st.points_per_axis = static_cast<int>(s.integer_or("points_per_axis", 10, 2, 1000));
+    double size = 1.0;
+    for (std::size_t k = 0; k < parameters; ++k) size *= st.points_per_axis;
+    if (size > kMaxGridPoints) {
+      throw s.error("points_per_axis", std::to_string(st.points_per_axis) + " points for each of " + std::to_string(parameters) +
+                                           " parameters make more than " + std::to_string(kMaxGridPoints) +
+                                           " evaluations; a grid suits two or three parameters");
+    }
+    st.max_evaluations = static_cast<long>(size);
+    s.finish();
+    return st;
+  }
   if (st.method == "multistart") {
     std::vector<std::string> locals{"ceres"};
     for (const std::string& m : nlopt_method_names()) {
@@ -358,15 +375,22 @@ FitConfig read_fit_config(const std::string& path) {
   const json& stages = opt.value("pipeline");
   if (!stages.is_array() || stages.empty()) throw opt.error("pipeline", "expected a non-empty list of stages");
   for (std::size_t k = 0; k < stages.size(); ++k) {
-    config.pipeline.push_back(read_stage(JsonObject(stages[k], source, "optimizer.pipeline." + std::to_string(k))));
+    config.pipeline.push_back(
+        read_stage(JsonObject(stages[k], source, "optimizer.pipeline." + std::to_string(k)), config.parameters.size()));
   }
   config.threads = static_cast<int>(opt.integer_or("threads", 0, 0, 1024));
   config.covariance = opt.boolean_or("covariance", true);
   config.scale_covariance = opt.boolean_or("scale_covariance", true);
   if (opt.has("covariance_step")) config.covariance_step = opt.number("covariance_step", Range{0.0, 1.0, true, false});
-  config.profile_intervals = opt.string_or("intervals", "wald", {"wald", "profile"}) == "profile";
+  const std::string intervals = opt.string_or("intervals", "wald", {"wald", "profile", "grid"});
+  config.profile_intervals = intervals == "profile";
+  config.grid_intervals = intervals == "grid";
   if (config.profile_intervals && !config.covariance) {
     throw opt.error("intervals", "profile intervals start from the covariance's errors: they need \"covariance\": true");
+  }
+  if (config.grid_intervals && std::none_of(config.pipeline.begin(), config.pipeline.end(),
+                                            [](const StageSpec& st) { return st.method == "grid"; })) {
+    throw opt.error("intervals", "grid intervals are the profile of a grid stage: the pipeline needs a {\"method\": \"grid\"} stage");
   }
   opt.finish();
   root.finish();

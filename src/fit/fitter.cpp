@@ -286,6 +286,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   std::string method, termination;
   bool interrupted = false, exhausted = false;
   double step = 0.01;
+  GridRecord grid;  // the last grid stage's evaluations
   for (const StageSpec& stage : config.pipeline) {
     if (objective.stop_requested()) {
       interrupted = true;
@@ -293,7 +294,11 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     }
     out.stages.push_back({stage.method == "multistart" ? "multistart (" + stage.local + ")" : stage.method, objective.evaluations()});
     StageResult r;
-    if (stage.method == "multistart") {
+    if (stage.method == "grid") {
+      grid = {objective.evaluations(), 0, stage.points_per_axis};
+      r = run_grid_stage(objective, stage);
+      grid.count = r.evaluations;
+    } else if (stage.method == "multistart") {
       MultistartResult m = run_multistart_stage(objective, stage, config.residual, u);
       r = m.stage;
       out.minima = physical_minima(config.parameters, m.minima);
@@ -317,7 +322,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
   out.reported_evaluation = objective.best_index();
 
   FitStatistics& s = out.statistics;
-  s.n_data = static_cast<long>(objective.residual_count());
+  s.n_data = static_cast<long>(objective.data_count());
   s.n_variables = static_cast<long>(config.parameters.size());
   s.chi_square = best.chi_square;
   const double n = static_cast<double>(s.n_data), p = static_cast<double>(s.n_variables);
@@ -365,6 +370,14 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     interrupted = interrupted || objective.stop_requested();
   }
 
+  if (config.grid_intervals && grid.count > 0) {
+    s.intervals = "grid";
+    const double threshold = 3.84 * (s.covariance_scaled ? s.covariance_scale : 1.0);
+    fill_profiles(out, config.parameters, grid_profile_intervals(objective, grid, best, threshold));
+    if (grid.count < grid_size(grid.points_per_axis, config.parameters.size()))
+      out.warnings.push_back("the grid stage was interrupted: its profile intervals cover only the nodes it ran");
+  }
+
   s.method = method;
   s.residual = config.residual.kind == ResidualKind::Features ? "features" : "pointwise";
   if (config.residual.loss != "none") s.residual += " (" + config.residual.loss + " loss)";
@@ -396,6 +409,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     const Eigen::VectorXd x = config.parameters.physical(e.scaled);
     out.history_parameters.emplace_back(x.data(), x.data() + x.size());
     out.history_chi_square.push_back(e.chi_square);
+    out.history_cost.push_back(e.cost);
   }
   if (objective.ensemble()) {
     use_ensemble_features(out);

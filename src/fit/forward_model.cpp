@@ -291,6 +291,10 @@ Eigen::VectorXd ForwardModel::scaled_measured(std::size_t k) const {
   return in_feature_scales(curves_[k], curves_[k].features, asinh_features());
 }
 
+Eigen::VectorXd ForwardModel::scaled_measured(std::size_t k, std::size_t scales_of) const {
+  return in_feature_scales(curves_[scales_of], curves_[k].features, asinh_features());
+}
+
 Eigen::VectorXd ForwardModel::measurement_variance(std::size_t k) const {
   Eigen::VectorXd out = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(curves_[k].residual_features.size()));
   if (!asinh_features()) return out;

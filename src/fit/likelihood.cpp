@@ -64,6 +64,29 @@ EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& f) {
   return ensemble_gaussian(f, columns);
 }
 
+EnsembleGaussian moments_gaussian(const Eigen::MatrixXd& y, int members, const Eigen::VectorXd& measurement_variance) {
+  const Eigen::Index n = y.rows(), d = y.cols();
+  if (n < 2) throw std::invalid_argument("moments_gaussian: needs at least 2 measured curves, got " + std::to_string(n));
+  if (members < 1) throw std::invalid_argument("moments_gaussian: needs at least 1 member");
+  if (measurement_variance.size() != d)
+    throw std::invalid_argument("moments_gaussian: one measurement variance per feature column expected");
+  EnsembleGaussian g;
+  g.members = members;
+  g.mean = y.colwise().mean().transpose();  // here: the measured mean y_bar
+  const Eigen::MatrixXd centred = y.rowwise() - g.mean.transpose();
+  const Eigen::MatrixXd s = centred.transpose() * centred / static_cast<double>(n - 1);
+  const double lambda = shrinkage_weight(static_cast<int>(n), static_cast<int>(d));
+  Eigen::MatrixXd one = (1.0 - lambda) * s;
+  for (Eigen::Index a = 0; a < d; ++a) one(a, a) = std::max(s(a, a), measurement_variance[a]);
+  const double factor = 1.0 / static_cast<double>(n) + 1.0 / static_cast<double>(members);
+  g.covariance = factor * one;
+  g.geometric = g.covariance;
+  const Eigen::LLT<Eigen::MatrixXd> llt(g.covariance);
+  g.cholesky = llt.matrixL();
+  g.log_det = 2.0 * g.cholesky.diagonal().array().log().sum();
+  return g;
+}
+
 Eigen::VectorXd whitened_residual(const EnsembleGaussian& g, const Eigen::VectorXd& mean,
                                   const Eigen::VectorXd& measured) {
   return g.cholesky.triangularView<Eigen::Lower>().solve(mean - measured);

@@ -150,6 +150,19 @@ WhitenedResiduals Objective::whiten(const Evaluation& e, const Evaluation* white
     out.residuals.setConstant(kFailedResidual);
     return out;
   }
+  if (model_.config().ensemble.moments) {
+    // The measured mean against the members' mean, in the first curve's
+    // block of the residual (the others stay zero), every curve in the first
+    // one's feature scales (in which the members' features are): likelihood.hpp.
+    const auto width = static_cast<Eigen::Index>(model_.residual_count(0));
+    Eigen::MatrixXd measured(static_cast<Eigen::Index>(model_.curves()), width);
+    for (std::size_t k = 0; k < model_.curves(); ++k) measured.row(static_cast<Eigen::Index>(k)) = model_.scaled_measured(k, 0).transpose();
+    const EnsembleGaussian g = moments_gaussian(measured, static_cast<int>(rows_e.size()), model_.measurement_variance(0));
+    const Eigen::VectorXd mean = e.member_features[0](rows_e, Eigen::all).colwise().mean().transpose();
+    out.residuals.head(width) = whitened_residual(g, mean, g.mean);
+    out.log_det = g.log_det;
+    return out;
+  }
   // Every curve's features side by side (the residual's order): one Gaussian,
   // since the curves' means come from the same members (likelihood.hpp).
   Eigen::MatrixXd stacked_w(static_cast<Eigen::Index>(rows_w.size()), out.residuals.size());
@@ -178,6 +191,10 @@ WhitenedResiduals Objective::whiten(const Evaluation& e, const Evaluation* white
 void Objective::finish(Evaluation& e) const {
   e.chi_square = e.residuals.squaredNorm();
   e.cost = cost_of(e.residuals) + e.log_det;
+}
+
+std::size_t Objective::data_count() const {
+  return model_.config().ensemble.moments ? model_.residual_count(0) : n_residuals_;
 }
 
 long Objective::runs_per_evaluation() const {

@@ -20,10 +20,17 @@ std::string ensemble_markdown(const EnsembleResult& e) {
   std::string md = "## [[Ensemble]]\n\n";
   md += std::to_string(e.members.size()) + " members, each run at every evaluation (" +
         std::to_string(e.runs_per_evaluation) + " forward runs per evaluation); at least " +
-        std::to_string(e.min_members) + " must run. The likelihood is Gaussian in the features, with "
-        "Sigma = Sigma_meas + Sigma_geo (fits/README.md, \"Ensemble likelihood\"): ln det Sigma = " + num(e.log_det) +
-        " (features in units of their scales" + (e.feature_transform == "asinh" ? ", through asinh" : "") +
-        "), shrinkage lambda = " + num(e.shrinkage) + ".\n\n";
+        std::to_string(e.min_members) + " must run. ";
+  if (e.likelihood == "moments")
+    md += "The likelihood is that of the moments (`ensemble.likelihood` \"moments\", fits/README.md, \"Moments "
+          "likelihood\"): the measured curves' mean features against the members' mean, with the covariance of "
+          "their difference (1/N + 1/M) S_y from the measured curves' own scatter S_y, which does not depend on the "
+          "parameters (ln det = " + num(e.log_det) + ", a constant; features in units of their scales" +
+          (e.feature_transform == "asinh" ? ", through asinh" : "") + ").\n\n";
+  else
+    md += "The likelihood is Gaussian in the features, with Sigma = Sigma_meas + Sigma_geo (fits/README.md, "
+          "\"Ensemble likelihood\"): ln det Sigma = " + num(e.log_det) + " (features in units of their scales" +
+          (e.feature_transform == "asinh" ? ", through asinh" : "") + "), shrinkage lambda = " + num(e.shrinkage) + ".\n\n";
   if (e.feature_transform == "asinh")
     md += "The features enter the likelihood as asinh(f / s) (`residual.feature_transform`), so its Gaussian is one "
           "in those units; the table gives the members' mean and spread in the features' own units.\n\n";

@@ -3,9 +3,11 @@
 //   /                 attributes config, warnings (strings)
 //   /curves/<k>       k = 0, 1, ...: attributes name, axis_label, sigma_N, sigma_estimated;
 //                     datasets axis, measured_N, fitted_N, residual (each with a unit)
-//   /history          datasets parameters [n_eval, n_par], chi_square [n_eval];
+//   /history          datasets parameters [n_eval, n_par], chi_square [n_eval], cost [n_eval]
+//                     (what the optimisers minimised: with an ensemble, chi-square + ln det Sigma);
 //                     attribute parameter_names [n_par]
 //   /parameters       datasets value, stderr, ci95_lower, ci95_upper, initial, lower, upper,
+//                     profile95_lower, profile95_upper (NaN without profile or grid intervals),
 //                     at_bound, identifiable [n_par] and correlation [n_par, n_par] (empty
 //                     when unknown); attributes names, units, scales [n_par]
 //   /features         datasets measured, fitted, sigma; attributes curve, name
@@ -168,6 +170,7 @@ void write_ensemble(const Checker& check, hid_t file, const EnsembleResult& e) {
   int_attribute(check, group.get(), "runs_per_evaluation", e.runs_per_evaluation);
   double_attribute(check, group.get(), "log_det", e.log_det);
   string_attribute(check, group.get(), "feature_transform", e.feature_transform);
+  string_attribute(check, group.get(), "likelihood", e.likelihood);
   doubles(check, group.get(), "probe_particles", std::vector<double>(e.probe_particles.begin(), e.probe_particles.end()));
   std::vector<std::string> curves, names;
   std::vector<double> measured, mean, geometric, measurement, total, values;
@@ -232,6 +235,7 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
   write_dataset(check, history.get(), "parameters", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
                 {result.history_parameters.size(), n_par}, flat.data());
   doubles(check, history.get(), "chi_square", result.history_chi_square, "1");
+  if (!result.history_cost.empty()) doubles(check, history.get(), "cost", result.history_cost, "1");
   strings_attribute(check, history.get(), "parameter_names", names);
 
   Hid parameters = make_group(check, file, "parameters");
@@ -246,7 +250,8 @@ void write_contents(const Checker& check, hid_t file, const FitResult& result) {
       {"value", &ParameterResult::value},           {"stderr", &ParameterResult::stderr_},
       {"ci95_lower", &ParameterResult::ci95_lower}, {"ci95_upper", &ParameterResult::ci95_upper},
       {"initial", &ParameterResult::initial},       {"lower", &ParameterResult::lower},
-      {"upper", &ParameterResult::upper},
+      {"upper", &ParameterResult::upper},           {"profile95_lower", &ParameterResult::profile_lower},
+      {"profile95_upper", &ParameterResult::profile_upper},
   };
   for (const auto& [name, field] : fields)
     doubles(

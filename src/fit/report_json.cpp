@@ -47,6 +47,7 @@ json ensemble_json(const EnsembleResult& e) {
           {"log_det", number(e.log_det)},
           {"shrinkage", number(e.shrinkage)},
           {"feature_transform", e.feature_transform},
+          {"likelihood", e.likelihood},
           {"cache_folder", e.cache_folder},
           {"features", std::move(features)},
           {"population", std::move(population)},
@@ -72,7 +73,7 @@ json report_json(const FitResult& result) {
         {"identifiable", p.identifiable},
     };
     if (!p.identifiable) parameters[p.name]["last_value"] = number(p.value);
-    if (s.intervals == "profile") {
+    if (s.intervals != "wald") {  // "profile" or "grid"
       parameters[p.name]["profile95"] = json::array({number(p.profile_lower), number(p.profile_upper)});
       parameters[p.name]["profile_runs"] = p.profile_runs;
       parameters[p.name]["profile_note"] = p.profile_note;

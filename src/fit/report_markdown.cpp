@@ -161,9 +161,10 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
   if (result.parameters.empty()) {
     md += "No variables.\n\n";
   } else {
-    const bool profile = s.intervals == "profile";
+    const bool profile = s.intervals != "wald";
+    const bool grid = s.intervals == "grid";
     md += std::string("| name | value ± stderr (% of value) | 95 % interval (Wald) | ") +
-          (profile ? "95 % interval (profile) | " : "") +
+          (profile ? grid ? "95 % interval (grid profile) | " : "95 % interval (profile) | " : "") +
           "initial | bounds [lower, upper] | at bound | unit | scale |\n|---|---|---|" +
           (profile ? "---|" : "") + "---|---|---|---|---|\n";
     for (const ParameterResult& p : result.parameters) {
@@ -171,16 +172,20 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
             (p.identifiable ? interval_cell(p.ci95_lower, p.ci95_upper) : std::string("n/a")) + " | ";
       if (profile)
         md += interval_cell(p.profile_lower, p.profile_upper) +
-              (p.profile_note.empty() ? "" : " (" + cell(p.profile_note) + ")") + ", " +
-              std::to_string(p.profile_runs) + " runs | ";
+              (p.profile_note.empty() ? "" : " (" + cell(p.profile_note) + ")") +
+              (grid ? "" : ", " + std::to_string(p.profile_runs) + " runs") + " | ";
       md += format(p.initial) + " | [" + format(p.lower) + ", " + format(p.upper) + "] | " +
             (p.at_bound ? "**yes**" : "no") + " | " + cell(unit_text(p.unit)) + " | " + cell(p.scale) + " |\n";
     }
     md += "\n";
-    if (profile)
-      md += "The profile interval holds the values where chi-square, minimised over the other parameters, rises "
-            "by less than 3.84" + std::string(s.covariance_scaled ? " times the covariance scale" : "") +
-            " above the optimum (" + std::to_string(s.profile_runs) + " forward runs in all).\n\n";
+    const std::string level = "by less than 3.84" + std::string(s.covariance_scaled ? " times the covariance scale" : "") +
+                              " above the optimum";
+    if (grid)
+      md += "The grid-profile interval holds the values where the cost, minimised over the other parameters on the "
+            "grid stage's nodes, rises " + level + " (the ends interpolated linearly between nodes; no runs beyond the grid's).\n\n";
+    else if (profile)
+      md += "The profile interval holds the values where chi-square, minimised over the other parameters, rises " +
+            level + " (" + std::to_string(s.profile_runs) + " forward runs in all).\n\n";
   }
 
   if (!result.minima.empty()) {

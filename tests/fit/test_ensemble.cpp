@@ -140,6 +140,39 @@ TEST(EnsembleLikelihood, AcrossCurvesOnlyCovariancesOfDifferentFeaturesAreShrunk
   EXPECT_EQ(one.covariance, labelled.covariance);
 }
 
+// The moments likelihood, one feature: curves at 1, 2, 3, 4 (in units of the
+// scale) have mean 2.5 and sample variance 5/3 (above the measurement
+// variance 1, so no floor); with M = 5 members the mean's covariance is
+// (1/4 + 1/5) 5/3 = 0.75, and a members' mean of 3 gives r = 0.5 / sqrt(0.75)
+// and ln det = ln 0.75.
+// Two features, curves (0,0), (2,2), (4,4), (0,6): variances 11/3 and 20/3,
+// covariance 2/3; lambda = min(1, 2/4) halves the covariance; with M = 4 the
+// factor is 1/4 + 1/4: Sigma_D = [[11/6, 1/6], [1/6, 10/3]].
+// Curves that all agree have no scatter: each variance is floored at the
+// measurement variance (here 2), Sigma_D = (1/3 + 1/2) 2 = 5/3.
+TEST(EnsembleLikelihood, MomentsCompareTheMeasuredMeanWithTheMembersMean) {
+  Eigen::MatrixXd y(4, 1);
+  y << 1, 2, 3, 4;
+  fit::EnsembleGaussian g = fit::moments_gaussian(y, 5, Eigen::VectorXd::Ones(1));
+  EXPECT_DOUBLE_EQ(g.mean[0], 2.5);
+  EXPECT_NEAR(g.covariance(0, 0), 0.75, 1e-15);
+  EXPECT_NEAR(fit::whitened_residual(g, Eigen::VectorXd::Constant(1, 3.0), g.mean)[0], 0.5 / std::sqrt(0.75), 1e-15);
+  EXPECT_NEAR(g.log_det, std::log(0.75), 1e-15);
+
+  Eigen::MatrixXd y2(4, 2);
+  y2 << 0, 0, 2, 2, 4, 4, 0, 6;
+  g = fit::moments_gaussian(y2, 4, Eigen::VectorXd::Ones(2));
+  EXPECT_NEAR(g.covariance(0, 0), 11.0 / 6.0, 1e-14);
+  EXPECT_NEAR(g.covariance(1, 1), 10.0 / 3.0, 1e-14);
+  EXPECT_NEAR(g.covariance(0, 1), 1.0 / 6.0, 1e-14);
+  EXPECT_NEAR(g.covariance(1, 0), 1.0 / 6.0, 1e-14);
+
+  Eigen::MatrixXd same(3, 1);
+  same << 7, 7, 7;
+  g = fit::moments_gaussian(same, 2, Eigen::VectorXd::Constant(1, 2.0));
+  EXPECT_NEAR(g.covariance(0, 0), 5.0 / 3.0, 1e-15);
+}
+
 // The sawtooth of test_fitter.cpp (three ruptures of 0.6, 0.5 and 0.6 nN
 // over a 14 nm axis): sorted drops 0.5, 0.6, 0.6 nN, so q10 = 0.5 + 0.2 x 0.1
 // = 0.52 nN, q50 = q90 = max = 0.6 nN, and 3 ruptures / 0.014 um = 214.29 per um.
@@ -226,6 +259,16 @@ class Ensemble : public ::testing::Test {
     return (folder / "fit.json").string();
   }
 
+  // The InputError message of reading `config` as <name>/fit.json ("no error" if it reads).
+  static std::string message(const json& config, const std::string& name) {
+    try {
+      fit::read_fit_config(write_config(name, config));
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  }
+
   // The start point's evaluation.
   static fit::Evaluation start(const fit::FitConfig& config) {
     const fit::ForwardModel model(config);
@@ -293,14 +336,6 @@ TEST_F(Ensemble, AsinhFeaturesUseTheMeasurementVarianceAtTheMeasuredValue) {
 TEST_F(Ensemble, FeatureTransformIsCheckedAtReading) {
   json pointwise = base_config(nullptr);
   pointwise["residual"] = {{"kind", "pointwise"}, {"feature_transform", "asinh"}};
-  const auto message = [&](const json& c, const std::string& name) {
-    try {
-      fit::read_fit_config(write_config(name, c));
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
   EXPECT_TRUE(contains(message(pointwise, "transform_pointwise"), "residual.feature_transform")) << message(pointwise, "transform_pointwise");
   json unknown = base_config(nullptr);
   unknown["residual"]["feature_transform"] = "log";
@@ -482,6 +517,43 @@ TEST_F(Ensemble, DepositThatDoesNotSettleNamesTheKey) {
     EXPECT_TRUE(contains(e.what(), "ensemble.deposit")) << e.what();
     EXPECT_TRUE(contains(e.what(), "did not come to rest")) << e.what();
   }
+}
+
+// ensemble.likelihood "moments" on three copies of one curve (no scatter:
+// each variance floored at the measurement variance 1) and three members:
+// the first curve's block holds L^-1 (mu - y) with Sigma_D = (1/3 + 1/3) I,
+// i.e. (mu - y) / sqrt(2/3) per feature, the other blocks are zero, ln det
+// Sigma_D = 2 ln(2/3) for the two features, and the goodness of fit counts 2
+// data, not 6. Fewer than 3 curves, or an unknown likelihood, are refused
+// naming ensemble.likelihood.
+TEST_F(Ensemble, MomentsLikelihoodComparesTheMeanOfTheCurves) {
+  fs::create_directories(dir_ / "moments" / "curves");
+  for (const char* name : {"a.csv", "b.csv", "c.csv"}) fs::copy_file(kCurve, dir_ / "moments" / "curves" / name, fs::copy_options::overwrite_existing);
+  json config = base_config({{"members", {member("p100.xyz"), member("p101.xyz"), member("p103.xyz")}}, {"likelihood", "moments"}});
+  config["curves"][0].erase("file");
+  config["curves"][0]["files"] = "curves/*.csv";
+  const fit::FitConfig c = fit::read_fit_config(write_config("moments", config));
+  const fit::ForwardModel model(c);
+  fit::Objective objective(model, 1, nullptr);
+  const fit::Evaluation e = objective.evaluate(c.parameters.initial_scaled());
+  ASSERT_EQ(e.residuals.size(), 6);
+  EXPECT_EQ(objective.data_count(), 2u);
+  const Eigen::VectorXd mu = e.member_features[0].colwise().mean().transpose();
+  const Eigen::VectorXd y = model.scaled_measured(0);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    EXPECT_NEAR(e.residuals[i], (mu[i] - y[i]) / std::sqrt(2.0 / 3.0), 1e-9 * (1.0 + std::abs(e.residuals[i]))) << i;
+    EXPECT_EQ(e.residuals[2 + i], 0.0);
+    EXPECT_EQ(e.residuals[4 + i], 0.0);
+  }
+  EXPECT_NEAR(e.log_det, 2.0 * std::log(2.0 / 3.0), 1e-12);
+  EXPECT_NEAR(e.cost, e.chi_square + e.log_det, 1e-12);
+
+  json one = base_config({{"members", {member("p100.xyz"), member("p101.xyz")}}, {"likelihood", "moments"}});
+  std::string m = message(one, "moments_one_curve");
+  EXPECT_TRUE(contains(m, "ensemble.likelihood") && contains(m, "at least 3 curves")) << m;
+  one["ensemble"]["likelihood"] = "bootstrap";
+  m = message(one, "likelihood_unknown");
+  EXPECT_TRUE(contains(m, "ensemble.likelihood") && contains(m, "moments")) << m;
 }
 
 // Population mode: "files" names every matching curve; no match is an error naming the key.

@@ -39,6 +39,7 @@
 #include "sootfit/fit/forward_model.hpp"
 #include "sootfit/fit/objective.hpp"
 #include "sootfit/fit/optimizers.hpp"
+#include "sootfit/fit/report.hpp"
 #include "sootfit/io/scene_reader.hpp"
 #include "../support/scratch.hpp"
 #include "../support/subprocess.hpp"
@@ -535,6 +536,51 @@ TEST_F(Fitter, RejectsBadMultistartAndIntervalKeys) {
   config["optimizer"]["intervals"] = "bootstrap";
   m = config_error("unknown_intervals", config);
   EXPECT_TRUE(contains(m, "optimizer.intervals")) << m;
+}
+
+// A grid stage evaluates every node of the scaled box, bounds included (3 x 3
+// here: the log bounds and their geometric mean), before the local stage;
+// its profile intervals (optimizer.intervals "grid") contain the fitted values
+// and reach report.json as profile95, with no runs of their own.
+TEST_F(Fitter, GridStageRunsEveryNodeAndGivesProfileIntervals) {
+  json config = base_config(json::array({{{"method", "grid"}, {"points_per_axis", 3}},
+                                         {{"method", "LN_BOBYQA"}, {"max_evaluations", 40}, {"tolerance", 1e-5}}}));
+  config["optimizer"]["intervals"] = "grid";
+  const fit::FitResult r = fit("grid", config);
+  EXPECT_EQ(r.statistics.method, "grid -> LN_BOBYQA");
+  EXPECT_EQ(r.statistics.intervals, "grid");
+  ASSERT_GE(r.history_parameters.size(), 10u);
+  const std::vector<double> substrate = {1e-20, std::sqrt(1e-20 * 2e-18), 2e-18}, tip = {2e-19, std::sqrt(2e-19 * 2e-17), 2e-17};
+  for (int i = 0; i < 9; ++i) {  // after the start point, first parameter slowest
+    const std::vector<double>& x = r.history_parameters[static_cast<std::size_t>(1 + i)];
+    EXPECT_NEAR(x[0] / substrate[static_cast<std::size_t>(i / 3)], 1.0, 1e-12) << i;
+    EXPECT_NEAR(x[1] / tip[static_cast<std::size_t>(i % 3)], 1.0, 1e-12) << i;
+  }
+  for (const fit::ParameterResult& p : r.parameters) {
+    EXPECT_LE(p.profile_lower, p.value) << p.name;
+    EXPECT_GE(p.profile_upper, p.value) << p.name;
+    EXPECT_EQ(p.profile_runs, 0);
+  }
+  EXPECT_EQ(r.statistics.profile_runs, 0);
+  const json j = fit::report_json(r);
+  EXPECT_TRUE(j["parameters"]["hamaker.tip.A_J"]["profile95"].is_array());
+  EXPECT_EQ(j["statistics"]["intervals"], "grid");
+}
+
+// A grid stage takes points_per_axis (>= 2) and no budget key (its size is
+// its budget); grid intervals need a grid stage in the pipeline.
+TEST_F(Fitter, RejectsBadGridKeys) {
+  std::string m = config_error("grid_one_point", base_config(json::array({{{"method", "grid"}, {"points_per_axis", 1}}})));
+  EXPECT_TRUE(contains(m, "optimizer.pipeline.0.points_per_axis")) << m;
+  m = config_error("grid_budget", base_config(json::array({{{"method", "grid"}, {"max_evaluations", 10}}})));
+  EXPECT_TRUE(contains(m, "max_evaluations")) << m;
+  m = config_error("grid_too_large", base_config(json::array({{{"method", "grid"}, {"points_per_axis", 1000}}})));
+  EXPECT_TRUE(contains(m, "points_per_axis")) << m;
+  json config = base_config(json::array({{{"method", "ceres"}}}));
+  config["optimizer"]["intervals"] = "grid";
+  m = config_error("grid_intervals_without_grid", config);
+  EXPECT_TRUE(contains(m, "optimizer.intervals")) << m;
+  EXPECT_TRUE(contains(m, "grid stage")) << m;
 }
 
 // optimizer.covariance_step sets the covariance's difference step: its runs

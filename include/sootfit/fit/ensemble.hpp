@@ -56,6 +56,7 @@ struct EnsembleSpec {
   ProbeSpec probe;                        // the default probe (ensemble.probe)
   std::uint64_t probe_seed = 1;           // random_top's seed, with the member's index
   int min_members = 0;                    // the fewest members an evaluation may keep
+  bool moments = false;                   // likelihood "moments" (likelihood.hpp, moments_gaussian), else "gaussian"
   nlohmann::json recipe;                  // generate + deposit + what they depend on (the cache key)
 };
 

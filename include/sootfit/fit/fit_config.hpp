@@ -59,7 +59,7 @@ struct ResidualSpec {
 };
 
 struct StageSpec {
-  std::string method;          // "ceres", "multistart" or an NLopt algorithm name, e.g. "LN_BOBYQA"
+  std::string method;          // "ceres", "multistart", "grid" or an NLopt algorithm name, e.g. "LN_BOBYQA"
   long max_evaluations = 200;  // forward-model runs
   double max_seconds = 0.0;    // 0: no time budget
   int max_iterations = 50;     // ceres
@@ -68,6 +68,7 @@ struct StageSpec {
   std::string local = "ceres"; // multistart: the local method of each start ("ceres" or an NLopt LN_ name)
   std::uint64_t seed = 1;      // stochastic methods and multistart
   double tolerance = 1e-6;     // relative tolerance on the objective / parameters
+  int points_per_axis = 0;     // grid: nodes per parameter (its evaluations: points_per_axis^p)
 };
 
 struct FitConfig {
@@ -88,6 +89,7 @@ struct FitConfig {
   // Ceres stage's relative_step, or 0.01 without one.
   double covariance_step = 0.0;
   bool profile_intervals = false;  // optimizer.intervals = "profile": profile-likelihood intervals too
+  bool grid_intervals = false;     // optimizer.intervals = "grid": the profile of the pipeline's (last) grid stage
   EnsembleSpec ensemble;           // the `ensemble` block (ensemble.hpp); enabled = false without one
 };
 

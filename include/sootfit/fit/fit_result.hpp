@@ -141,6 +141,7 @@ struct EnsembleResult {
   long runs_per_evaluation = 0;        // scene groups x members
   double log_det = kUnknown;           // ln det Sigma of all curves' features (in units of their scales)
   std::string feature_transform = "none";  // the residual's: "none" (f / s) or "asinh" (asinh(f / s))
+  std::string likelihood = "gaussian";     // ensemble.likelihood: "gaussian" or "moments"
   double shrinkage = kUnknown;         // lambda of likelihood.hpp at the reported point
   std::string cache_folder;            // generated members: where they are kept
   std::vector<EnsembleFeatureResult> features;
@@ -173,6 +174,7 @@ struct FitResult {
   // One row per forward evaluation: the physical parameter values and the objective (chi-square).
   std::vector<std::vector<double>> history_parameters;
   std::vector<double> history_chi_square;
+  std::vector<double> history_cost;  // what the optimisers minimised (an ensemble: chi-square + ln det Sigma; a robust loss); empty: chi-square
 };
 
 }  // namespace sootfit::fit

@@ -105,6 +105,9 @@ class ForwardModel {
   // residual's feature_transform): what the ensemble likelihood compares.
   Eigen::VectorXd scaled_features(std::size_t k, const ModelCurve& model) const;
   Eigen::VectorXd scaled_measured(std::size_t k) const;
+  // Curve k's measured features in the scales of curve `scales_of` (the
+  // moments likelihood compares all curves in the first one's scales).
+  Eigen::VectorXd scaled_measured(std::size_t k, std::size_t scales_of) const;
   // The measurement variance of each of those at the measured value: 1, or
   // 1 / (1 + (y / s)^2) for asinh (its slope squared).
   Eigen::VectorXd measurement_variance(std::size_t k) const;

@@ -64,6 +64,24 @@ EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members, const Feature
 // One curve, its columns distinct features.
 EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members);
 
+// The moments likelihood (ensemble.likelihood "moments", population mode):
+// the mean of the N measured curves' features, y_bar, against the members'
+// mean mu, with the covariance of their difference taken from the measured
+// curves' own scatter S_y (shrunk to its diagonal by lambda = min(1, d / N),
+// each variance at least the measurement variance):
+//
+//   Sigma_D = (1/N + 1/M) S_y,lambda,   r = L^{-1} (mu - y_bar)
+//
+// Under the model both the curves and the members are draws of one
+// population, so S_y estimates the scatter of either mean (the method of
+// simulated moments, with the simulation's share 1/M). Sigma_D does not
+// depend on the parameters: the cost is r^T r alone, and the members'
+// own, noisy, sample covariance does not enter it.
+// measured: one row per curve (at least 2), measurement_variance: one entry
+// per column.
+EnsembleGaussian moments_gaussian(const Eigen::MatrixXd& measured, int members,
+                                  const Eigen::VectorXd& measurement_variance);
+
 // r = L^{-1} (mean - measured).
 Eigen::VectorXd whitened_residual(const EnsembleGaussian& g, const Eigen::VectorXd& mean,
                                   const Eigen::VectorXd& measured);

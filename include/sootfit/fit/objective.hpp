@@ -49,6 +49,9 @@ class Objective {
 
   const ForwardModel& model() const { return model_; }
   std::size_t residual_count() const { return n_residuals_; }
+  // The data the residuals stand for (the goodness of fit's count): the
+  // residuals, or with the moments likelihood one per feature.
+  std::size_t data_count() const;
   std::size_t curve_offset(std::size_t k) const { return offsets_[k]; }
   int threads() const { return pool_.threads(); }
   // Runs simulated and runs read from the evaluation cache so far.

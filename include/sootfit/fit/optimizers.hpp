@@ -45,7 +45,13 @@ struct MultistartResult {
 MultistartResult run_multistart_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
                                       const Eigen::VectorXd& start);
 
-// Runs the stage's method: Ceres or NLopt (a multistart has its own entry).
+// Grid: the objective at every node of a regular grid over the scaled
+// bounds (stage.points_per_axis per parameter, bounds included), the nodes
+// in parallel batches; the best point is the best of the whole fit so far.
+long grid_size(int points_per_axis, std::size_t parameters);
+StageResult run_grid_stage(Objective& objective, const StageSpec& stage);
+
+// Runs the stage's method: Ceres or NLopt (a multistart and a grid have their own entries).
 StageResult run_local_stage(Objective& objective, const StageSpec& stage, const ResidualSpec& residual,
                             const Eigen::VectorXd& start);
 
@@ -70,6 +76,31 @@ struct ProfileInterval {
 std::vector<ProfileInterval> profile_intervals(Objective& objective, const ResidualSpec& residual,
                                                const Eigen::VectorXd& best, const Eigen::VectorXd& sd_scaled,
                                                const ProfileSpec& spec);
+
+// Profile intervals from a grid stage's recorded evaluations: per parameter,
+// the lowest cost over the other parameters at each node value (and the
+// best point at its own value); the interval spans the profile points whose
+// cost lies within `threshold` of the best point's, each end interpolated
+// linearly to where the profile crosses that level (open at a bound it does
+// not cross before). No forward runs: the grid has made them.
+struct GridRecord {
+  long first = 0;          // the grid's first evaluation in the objective's history
+  long count = 0;          // its evaluations (all nodes, unless interrupted)
+  int points_per_axis = 0;
+};
+std::vector<ProfileInterval> grid_profile_intervals(const Objective& objective, const GridRecord& grid,
+                                                    const Evaluation& best, double threshold);
+// The same from the grid's nodes and costs (+inf: a failed run) and the best point.
+struct GridProfileInput {
+  Eigen::VectorXd lower, upper;  // the scaled bounds the grid spans
+  int points_per_axis = 0;
+  std::vector<Eigen::VectorXd> nodes;
+  std::vector<double> costs;
+  Eigen::VectorXd best;
+  double best_cost = 0.0;
+  double threshold = 3.84;
+};
+std::vector<ProfileInterval> grid_profile(const GridProfileInput& in);
 
 struct CovarianceResult {
   Eigen::MatrixXd scaled;            // covariance of the scaled parameters (NaN rows/cols: not identifiable)

@@ -51,7 +51,7 @@ ReportPaths write_fit_report(const std::string& dir, const FitResult& result);
 //   parameters.<dotted name>.{value, stderr, ci95: [lower, upper], initial, lower, upper,
 //                             at_bound, unit, scale, identifiable}
 //     value is null when not identifiable, the optimiser's last value then in last_value;
-//     with profile intervals also profile95: [lower, upper], profile_runs, profile_note
+//     with profile or grid intervals also profile95: [lower, upper], profile_runs, profile_note
 //   statistics.{method, residual, n_evaluations, n_data, n_variables, chi_square,
 //               reduced_chi_square, goodness_of_fit_p, goodness_of_fit_note,
 //               covariance_scaled, covariance_scale, intervals, profile_runs,
