@@ -102,7 +102,10 @@ std::vector<ProfileInterval> grid_profile(const GridProfileInput& in) {
     }
     // The interval spans every profile point at or below the level (a profile
     // with several wells gets the hull of them); each end moves on to where
-    // the straight line to the next point beyond crosses the level.
+    // the square root of the rise above the best cost, interpolated linearly
+    // to the next point beyond, reaches the root of the threshold: exact for
+    // a quadratic profile, whose root rise is linear in the parameter
+    // (interpolating the rise itself would cut the interval short).
     std::size_t first = profile.size(), last = 0;
     double lowest = inf;
     for (std::size_t i = 0; i < profile.size(); ++i) {
@@ -112,11 +115,13 @@ std::vector<ProfileInterval> grid_profile(const GridProfileInput& in) {
         last = i;
       }
     }
+    const auto root_rise = [&](double c) { return std::sqrt(std::max(c - in.best_cost, 0.0)); };
     const auto crossing = [&](std::size_t inside, std::size_t outside) {
       const auto [x0, c0] = profile[inside];
       const auto [x1, c1] = profile[outside];
       if (!std::isfinite(c1)) return x1;  // a failed node: the interval reaches it
-      return x0 + (x1 - x0) * (level - c0) / (c1 - c0);
+      const double r0 = root_rise(c0), r1 = root_rise(c1);
+      return x0 + (x1 - x0) * (std::sqrt(in.threshold) - r0) / (r1 - r0);
     };
     ProfileInterval& r = out[k];
     r.runs = 0;  // the grid's runs are the stage's

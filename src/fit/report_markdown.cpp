@@ -182,7 +182,7 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
                               " above the optimum";
     if (grid)
       md += "The grid-profile interval holds the values where the cost, minimised over the other parameters on the "
-            "grid stage's nodes, rises " + level + " (the ends interpolated linearly between nodes; no runs beyond the grid's).\n\n";
+            "grid stage's nodes, rises " + level + " (each end where the root of the rise, interpolated linearly between nodes, reaches the root of the level; no runs beyond the grid's).\n\n";
     else if (profile)
       md += "The profile interval holds the values where chi-square, minimised over the other parameters, rises " +
             level + " (" + std::to_string(s.profile_runs) + " forward runs in all).\n\n";

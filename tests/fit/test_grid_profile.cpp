@@ -59,9 +59,10 @@ TEST(GridProfile, CorrelatedQuadraticGivesTheAnalyticProfileInterval) {
 
 // A well narrower than the grid's spacing: no node lies within the threshold,
 // but the best point (from a local stage after the grid) does; the interval
-// then runs from it to the crossings on the lines to its neighbouring nodes
-// in the profile. Cost 400 u_0^2 + u_1^2 on 5 nodes (spacing 0.5): the nodes
-// u_0 = +-0.5 cost 100, so the ends are +-0.5 * 3.84 / 100 = +-0.0192.
+// then runs from it to where the root of the rise, interpolated to its
+// neighbouring nodes in the profile, reaches sqrt(3.84). Cost 400 u_0^2 +
+// u_1^2 on 5 nodes (spacing 0.5): the nodes u_0 = +-0.5 cost 100, so the ends
+// are +-0.5 sqrt(3.84) / 10 = +-0.09798, the quadratic's own sqrt(3.84 / 400).
 TEST(GridProfile, ANarrowWellBetweenNodesIsBracketedByTheBestPoint) {
   const auto cost = [](const Eigen::Vector2d& u) { return 400.0 * u[0] * u[0] + u[1] * u[1]; };
   fit::GridProfileInput in = grid_of(5, cost, Eigen::Vector2d(0.0, 0.0));
@@ -69,8 +70,8 @@ TEST(GridProfile, ANarrowWellBetweenNodesIsBracketedByTheBestPoint) {
   for (std::size_t j = 0; j < in.nodes.size(); ++j)
     if (in.nodes[j][0] == 0.0 && in.nodes[j][1] != 0.0) in.costs[j] = 1e9;
   const std::vector<fit::ProfileInterval> r = fit::grid_profile(in);
-  EXPECT_NEAR(r[0].lower_scaled, -0.0192, 1e-12);
-  EXPECT_NEAR(r[0].upper_scaled, 0.0192, 1e-12);
+  EXPECT_NEAR(r[0].lower_scaled, -std::sqrt(3.84 / 400.0), 1e-12);
+  EXPECT_NEAR(r[0].upper_scaled, std::sqrt(3.84 / 400.0), 1e-12);
 }
 
 // Two wells of equal depth at u_0 = -0.6 and 0.6 (each 0.05 wide in sd): the

@@ -77,8 +77,8 @@ EnsembleGaussian ensemble_gaussian(const Eigen::MatrixXd& members);
 // simulated moments, with the simulation's share 1/M). Sigma_D does not
 // depend on the parameters: the cost is r^T r alone, and the members'
 // own, noisy, sample covariance does not enter it.
-// measured: one row per curve (at least 2), measurement_variance: one entry
-// per column.
+// measured: one row per curve (at least 2), all in one set of feature
+// scales; measurement_variance: one entry per column (the floor).
 EnsembleGaussian moments_gaussian(const Eigen::MatrixXd& measured, int members,
                                   const Eigen::VectorXd& measurement_variance);
 

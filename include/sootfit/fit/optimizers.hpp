@@ -80,8 +80,9 @@ std::vector<ProfileInterval> profile_intervals(Objective& objective, const Resid
 // Profile intervals from a grid stage's recorded evaluations: per parameter,
 // the lowest cost over the other parameters at each node value (and the
 // best point at its own value); the interval spans the profile points whose
-// cost lies within `threshold` of the best point's, each end interpolated
-// linearly to where the profile crosses that level (open at a bound it does
+// cost lies within `threshold` of the best point's, each end where the root
+// of the rise above the best cost, interpolated linearly between the points
+// on either side, reaches the root of the threshold (open at a bound it does
 // not cross before). No forward runs: the grid has made them.
 struct GridRecord {
   long first = 0;          // the grid's first evaluation in the objective's history
