@@ -18,7 +18,8 @@
 # step in scaled units, 1.0; empty: the fitter's default of 0.01), JOBS (threads,
 # 2), SOOTFIT_BUILD_DIR, RUNS (the folder of the runs, runs/), STUDY_MD
 # (the summary, study.md), GRID (points per parameter of a grid stage in place of
-# GN_DIRECT_L, with INTERVALS grid: the intervals from its profile; empty: none),
+# GN_DIRECT_L (then 20 LN_BOBYQA), 16; empty: none, GN_DIRECT_L with EVALS; with
+# INTERVALS grid: the intervals from the grid's profile),
 # LIKELIHOOD (the ensemble's: gaussian or moments, fits/README.md; moments).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -33,7 +34,7 @@ threshold=${THRESHOLD-2e-10}
 transform=${TRANSFORM:-asinh}
 intervals=${INTERVALS:-wald}
 cov_step=${COV_STEP-1.0}
-grid=${GRID-}
+grid=${GRID-16}
 likelihood=${LIKELIHOOD:-moments}
 jobs=${JOBS:-2}
 truth_mean=1e-22 truth_sd=3e-23 truth_tip=1e-18 noise=1e-11 radius=1.4e-8
