@@ -295,7 +295,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     out.stages.push_back({stage.method == "multistart" ? "multistart (" + stage.local + ")" : stage.method, objective.evaluations()});
     StageResult r;
     if (stage.method == "grid") {
-      grid = {objective.evaluations(), 0, stage.points_per_axis};
+      grid = {objective.evaluations(), 0, stage.max_evaluations, stage.points_per_axis};
       r = run_grid_stage(objective, stage);
       grid.count = r.evaluations;
     } else if (stage.method == "multistart") {
@@ -374,7 +374,7 @@ FitResult run_fit(const FitConfig& config, const FitOptions& options) {
     s.intervals = "grid";
     const double threshold = 3.84 * (s.covariance_scaled ? s.covariance_scale : 1.0);
     fill_profiles(out, config.parameters, grid_profile_intervals(objective, grid, best, threshold));
-    if (grid.count < grid_size(grid.points_per_axis, config.parameters.size()))
+    if (grid.count < grid.size)
       out.warnings.push_back("the grid stage was interrupted: its profile intervals cover only the nodes it ran");
   }
 

@@ -27,12 +27,6 @@ double finite_cost(const Evaluation& e) {
 
 }  // namespace
 
-long grid_size(int points_per_axis, std::size_t parameters) {
-  long n = 1;
-  for (std::size_t k = 0; k < parameters; ++k) n *= points_per_axis;
-  return n;
-}
-
 StageResult run_grid_stage(Objective& objective, const StageSpec& stage) {
   StageResult out;
   out.method = "grid";
@@ -41,7 +35,7 @@ StageResult run_grid_stage(Objective& objective, const StageSpec& stage) {
   const Eigen::VectorXd lo = params.lower_scaled(), hi = params.upper_scaled();
   const auto p = static_cast<std::size_t>(lo.size());
   const int points = stage.points_per_axis;
-  const long total = grid_size(points, p);
+  const long total = stage.max_evaluations;  // points^p, as read_stage set it
   // Node index i, first parameter slowest; one line of the grid (the last
   // parameter's points) per batch, so that progress shows and a stop request
   // ends the stage at a line.

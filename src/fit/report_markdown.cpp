@@ -164,7 +164,7 @@ std::string report_markdown(const FitResult& result, const std::string& fit_png,
     const bool profile = s.intervals != "wald";
     const bool grid = s.intervals == "grid";
     md += std::string("| name | value ± stderr (% of value) | 95 % interval (Wald) | ") +
-          (profile ? grid ? "95 % interval (grid profile) | " : "95 % interval (profile) | " : "") +
+          (profile ? std::string("95 % interval (") + (grid ? "grid profile" : "profile") + ") | " : "") +
           "initial | bounds [lower, upper] | at bound | unit | scale |\n|---|---|---|" +
           (profile ? "---|" : "") + "---|---|---|---|---|\n";
     for (const ParameterResult& p : result.parameters) {

@@ -524,8 +524,8 @@ TEST_F(Ensemble, DepositThatDoesNotSettleNamesTheKey) {
 // the first curve's block holds L^-1 (mu - y) with Sigma_D = (1/3 + 1/3) I,
 // i.e. (mu - y) / sqrt(2/3) per feature, the other blocks are zero, ln det
 // Sigma_D = 2 ln(2/3) for the two features, and the goodness of fit counts 2
-// data, not 6. Fewer than 3 curves, or an unknown likelihood, are refused
-// naming ensemble.likelihood.
+// data, not 6. Fewer than 3 curves, curves modelled differently, or an
+// unknown likelihood are refused naming ensemble.likelihood.
 TEST_F(Ensemble, MomentsLikelihoodComparesTheMeanOfTheCurves) {
   fs::create_directories(dir_ / "moments" / "curves");
   for (const char* name : {"a.csv", "b.csv", "c.csv"}) fs::copy_file(kCurve, dir_ / "moments" / "curves" / name, fs::copy_options::overwrite_existing);
@@ -554,6 +554,10 @@ TEST_F(Ensemble, MomentsLikelihoodComparesTheMeanOfTheCurves) {
   one["ensemble"]["likelihood"] = "bootstrap";
   m = message(one, "likelihood_unknown");
   EXPECT_TRUE(contains(m, "ensemble.likelihood") && contains(m, "moments")) << m;
+  json mixed = config;  // a fourth curve modelled with another dwell is not of the same sample
+  mixed["curves"].push_back({{"file", kCurve}, {"axis", "time"}, {"noise_N", 1e-11}, {"scene_overrides", {{"protocol.dwell_s", 2e-9}}}});
+  m = message(mixed, "moments");
+  EXPECT_TRUE(contains(m, "ensemble.likelihood") && contains(m, "modelled alike")) << m;
 }
 
 // Population mode: "files" names every matching curve; no match is an error naming the key.

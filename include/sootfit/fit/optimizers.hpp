@@ -46,9 +46,10 @@ MultistartResult run_multistart_stage(Objective& objective, const StageSpec& sta
                                       const Eigen::VectorXd& start);
 
 // Grid: the objective at every node of a regular grid over the scaled
-// bounds (stage.points_per_axis per parameter, bounds included), the nodes
-// in parallel batches; the best point is the best of the whole fit so far.
-long grid_size(int points_per_axis, std::size_t parameters);
+// bounds (stage.points_per_axis per parameter, bounds included; its size
+// stage.max_evaluations = points_per_axis^p, which the configuration reader
+// sets), the nodes in parallel batches; the best point is the best of the
+// whole fit so far.
 StageResult run_grid_stage(Objective& objective, const StageSpec& stage);
 
 // Runs the stage's method: Ceres or NLopt (a multistart and a grid have their own entries).
@@ -87,6 +88,7 @@ std::vector<ProfileInterval> profile_intervals(Objective& objective, const Resid
 struct GridRecord {
   long first = 0;          // the grid's first evaluation in the objective's history
   long count = 0;          // its evaluations (all nodes, unless interrupted)
+  long size = 0;           // its nodes
   int points_per_axis = 0;
 };
 std::vector<ProfileInterval> grid_profile_intervals(const Objective& objective, const GridRecord& grid,
