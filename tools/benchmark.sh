@@ -88,6 +88,7 @@ q = s[0].get("quasi_static")
 if q:
     print(f"  quasi-static: {q['equilibria']} equilibria, {q['snaps']} snaps, "
           f"relaxation steps per equilibrium {q['relax_steps_per_equilibrium']:.0f} (most {q['relax_steps_most']}), "
+          f"moving share of their particle-steps {q.get('relax_moving_share', 1.0):.3f}, "
           f"wall time per curve median {statistics.median(wall):.1f} s")
 PY
 done

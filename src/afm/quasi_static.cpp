@@ -74,6 +74,8 @@ class QuasiStaticRun {
     relax_.torque_tolerance_N_m = path_.force_tolerance_N * scene.dem.particles.radius_m;
     relax_.max_steps = path_.max_relax_steps;
     relax_.mass_scaling = path_.mass_scaling;
+    relax_.active_set = path_.active_set;
+    relax_.active_set = path_.active_set;
     relax_.settle = [this]() { return tip_.settle_if_free(sim_.state()) || settle_tip_cluster(); };
     const dem::SimulationSpec& spec = scene.dem;
     reach_.radius_m = spec.particles.radius_m;
@@ -93,6 +95,7 @@ class QuasiStaticRun {
     const std::vector<dem::Vec3> x_start = sim_.state().x;
     const double tip_start = tip_.apex().z();
     const dem::RelaxationResult first = dem::relax(sim_, relax_, options_.stop);
+    count_relaxation(first);
     work_steps_ += first.steps;
     result_.steps_done = work_steps_;
     if (first.stopped) return stop();
@@ -125,6 +128,11 @@ class QuasiStaticRun {
   }
 
   std::uint64_t work_steps() const { return work_steps_; }
+
+  void count_relaxation(const dem::RelaxationResult& r) {
+    result_.relaxation_steps += r.steps;
+    result_.relaxation_particle_steps += r.particle_steps;
+  }
 
  private:
   double apparent_N() const {
@@ -264,6 +272,7 @@ class QuasiStaticRun {
       return sim_.breaks().size() > breaks_before || moves().any_jump(jump_m());
     };
     a.relaxation = dem::relax(sim_, params, options_.stop);
+    count_relaxation(a.relaxation);
     a.stopped = a.relaxation.stopped;
     if (a.stopped) return a;
     a.energy_released_J = energy_start - sim_.potential_energy_J();

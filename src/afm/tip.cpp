@@ -111,7 +111,8 @@ double TipBody::velocity_z() const {
   return protocol_.v(time_) + (cantilever_ ? deflection_rate_ : 0.0);
 }
 
-void TipBody::add_forces(dem::ParticleState& state, double hist_dt) {
+void TipBody::add_forces(dem::ParticleState& state, double hist_dt, const dem::ForceScope& scope) {
+  if (!scope.covers_moving_body()) return;  // the tip moves: all its terms are in the active part
   const dem::ContactParams none{};
   force_z_ = 0.0;
   dem::with_modes(params_.contact ? *params_.contact : none, [&]<class M>() {

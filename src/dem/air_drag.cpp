@@ -20,8 +20,9 @@ AirDrag::AirDrag(const AirDragParams& params, double radius_m) {
   b_rotation_ = 8.0 * std::numbers::pi * mu * radius_m * radius_m * radius_m / rotational_slip_correction(knudsen);
 }
 
-void AirDrag::add_forces(ParticleState& state, double /*hist_dt*/) {
+void AirDrag::add_forces(ParticleState& state, double /*hist_dt*/, const ForceScope& scope) {
   for (std::size_t i = 0; i < state.size(); ++i) {
+    if (!scope.covers(i)) continue;
     state.f[i] -= b_translation_ * state.v[i];
     state.tau[i] -= b_rotation_ * state.w[i];
   }

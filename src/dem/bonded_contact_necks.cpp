@@ -44,47 +44,16 @@ inline V3 turned_into_plane(V3 xi, V3 n) {
   return (turn ? scale : 1.0) * (xi - (turn ? along : 0.0) * n);
 }
 
-}  // namespace
-
-BondedContactNecks::BondedContactNecks(const ContactParams& params, std::vector<Neck> necks,
-                                       const ParticleState& state, double radius_m, NeckRestLength rest)
-    : NeckModel(std::move(necks), state, radius_m, rest),
-      params_(params),
-      radius_(radius_m),
-      xi_t_(necks_.size()),
-      xi_r_(necks_.size()),
-      xi_o_(necks_.size(), 0.0) {
-  for (const Neck& n : necks_) {
-    i_.push_back(n.i);
-    j_.push_back(n.j);
-  }
-  for (Vec3Array* a : {&d_, &dv_, &w_sum_, &w_diff_, &force_i_, &torque_i_, &torque_j_}) a->resize(necks_.size());
-}
-
-void BondedContactNecks::add_forces(ParticleState& state, double hist_dt) {
-  with_modes(params_, [&]<class M>() {
-    if (breakable_) add_forces_impl<M, true>(state, hist_dt);
-    else add_forces_impl<M, false>(state, hist_dt);
-  });
-}
-
-template <class M, bool kTrackEnergy>
-void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
-  gather(s);
-  compute<M, kTrackEnergy>(hist_dt);
-  scatter(s);
-}
-
-void BondedContactNecks::gather(const ParticleState& s) {
-  for (std::size_t k = 0; k < i_.size(); ++k) {
-    const int i = i_[k];
-    const int j = j_[k];
-    d_.set(k, s.x[i] - s.x[j]);
-    dv_.set(k, s.v[i] - s.v[j]);
-    w_sum_.set(k, s.w[i] + s.w[j]);
-    w_diff_.set(k, s.w[i] - s.w[j]);
-  }
-}
+// The arrays one compute pass works on, neck m at index m of each: every
+// neck (the members themselves) or a subset's compact copy.
+struct NeckColumns {
+  Columns d, dv, w_sum, w_diff;  // gathered relative motion
+  Columns xi_t, xi_r;            // history springs, updated in place
+  double* xi_o;
+  const double* rest;
+  Columns force_i, torque_i, torque_j;  // results
+  std::size_t count;
+};
 
 // contact_force<M, false> of contact_law.hpp for the geometry of
 // sphere_pair_contact, with the normal spring about the rest length, in a
@@ -92,16 +61,14 @@ void BondedContactNecks::gather(const ParticleState& s) {
 // law): one normalisation of d, n x (w_i + w_j) and n x (w_i - w_j) instead
 // of n x w for each body, v_c.n taken as (v_i - v_j).n (n x w is normal to
 // n), and both levers R' = R - overlap/2 = |d|/2.
-template <class M, bool kTrackEnergy>
-void BondedContactNecks::compute(double hist_dt) {
-  const ContactParams& p = params_;
-  const double R = radius_;
-  const Columns d_k = columns(d_), dv_k = columns(dv_), w_sum_k = columns(w_sum_), w_diff_k = columns(w_diff_);
-  const Columns xi_t_k = columns(xi_t_), xi_r_k = columns(xi_r_);
-  const Columns f_k = columns(force_i_), t_i_k = columns(torque_i_), t_j_k = columns(torque_j_);
-  double* xi_o_k = xi_o_.data();
-  const double* rest_k = rest_m_.data();
-  const std::size_t n_necks = i_.size();
+template <class M>
+void neck_kernel(const ContactParams& p, double R, const NeckColumns& c, double hist_dt) {
+  const Columns d_k = c.d, dv_k = c.dv, w_sum_k = c.w_sum, w_diff_k = c.w_diff;
+  const Columns xi_t_k = c.xi_t, xi_r_k = c.xi_r;
+  const Columns f_k = c.force_i, t_i_k = c.torque_i, t_j_k = c.torque_j;
+  double* xi_o_k = c.xi_o;
+  const double* rest_k = c.rest;
+  const std::size_t n_necks = c.count;
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC ivdep  // the arrays do not overlap: no run-time alias checks needed to vectorise
 #endif
@@ -140,18 +107,106 @@ void BondedContactNecks::compute(double hist_dt) {
     t_i_k.put(k, t_both + t_pair);
     t_j_k.put(k, t_both - t_pair);
   }
+}
+
+}  // namespace
+
+BondedContactNecks::BondedContactNecks(const ContactParams& params, std::vector<Neck> necks,
+                                       const ParticleState& state, double radius_m, NeckRestLength rest)
+    : NeckModel(std::move(necks), state, radius_m, rest),
+      params_(params),
+      radius_(radius_m),
+      xi_t_(necks_.size()),
+      xi_r_(necks_.size()),
+      xi_o_(necks_.size(), 0.0) {
+  for (const Neck& n : necks_) {
+    i_.push_back(n.i);
+    j_.push_back(n.j);
+  }
+  for (Vec3Array* a : {&d_, &dv_, &w_sum_, &w_diff_, &force_i_, &torque_i_, &torque_j_}) a->resize(necks_.size());
+}
+
+void BondedContactNecks::add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) {
+  with_modes(params_, [&]<class M>() {
+    if (!scope.active) {
+      if (breakable_) add_forces_impl<M, true>(state, hist_dt);
+      else add_forces_impl<M, false>(state, hist_dt);
+    } else if (breakable_) {
+      add_forces_subset<M, true>(state, hist_dt, scope);
+    } else {
+      add_forces_subset<M, false>(state, hist_dt, scope);
+    }
+  });
+}
+
+template <class M, bool kTrackEnergy>
+void BondedContactNecks::add_forces_impl(ParticleState& s, double hist_dt) {
+  gather(s, i_.data(), j_.data(), i_.size());
+  const NeckColumns c{columns(d_),      columns(dv_),       columns(w_sum_),    columns(w_diff_),
+                      columns(xi_t_),   columns(xi_r_),     xi_o_.data(),       rest_m_.data(),
+                      columns(force_i_), columns(torque_i_), columns(torque_j_), i_.size()};
+  neck_kernel<M>(params_, radius_, c, hist_dt);
   if constexpr (kTrackEnergy) {
-    for (std::size_t k = 0; k < n_necks; ++k) energy_[k] = energy_J(k, d_.get(k).norm(), false);
+    for (std::size_t k = 0; k < i_.size(); ++k) energy_[k] = energy_J(k, d_.get(k).norm(), false);
+  }
+  scatter(s, i_.data(), j_.data(), i_.size());
+}
+
+template <class M, bool kTrackEnergy>
+void BondedContactNecks::add_forces_subset(ParticleState& s, double hist_dt, const ForceScope& scope) {
+  subset_.clear();
+  subset_i_.clear();
+  subset_j_.clear();
+  for (std::size_t k = 0; k < i_.size(); ++k) {
+    if (!scope.covers(static_cast<std::size_t>(i_[k]), static_cast<std::size_t>(j_[k]))) continue;
+    subset_.push_back(k);
+    subset_i_.push_back(i_[k]);
+    subset_j_.push_back(j_[k]);
+  }
+  const std::size_t n = subset_.size();
+  for (Vec3Array* a : {&subset_xi_t_, &subset_xi_r_}) a->resize(n);
+  subset_xi_o_.resize(n);
+  subset_rest_.resize(n);
+  gather(s, subset_i_.data(), subset_j_.data(), n);
+  for (std::size_t m = 0; m < n; ++m) {
+    const std::size_t k = subset_[m];
+    subset_xi_t_.set(m, xi_t_.get(k));
+    subset_xi_r_.set(m, xi_r_.get(k));
+    subset_xi_o_[m] = xi_o_[k];
+    subset_rest_[m] = rest_m_[k];
+  }
+  const NeckColumns c{columns(d_),          columns(dv_),         columns(w_sum_),     columns(w_diff_),
+                      columns(subset_xi_t_), columns(subset_xi_r_), subset_xi_o_.data(), subset_rest_.data(),
+                      columns(force_i_),     columns(torque_i_),    columns(torque_j_),  n};
+  neck_kernel<M>(params_, radius_, c, hist_dt);
+  for (std::size_t m = 0; m < n; ++m) {
+    const std::size_t k = subset_[m];
+    xi_t_.set(k, subset_xi_t_.get(m));
+    xi_r_.set(k, subset_xi_r_.get(m));
+    xi_o_[k] = subset_xi_o_[m];
+    if constexpr (kTrackEnergy) energy_[k] = energy_J(k, d_.get(m).norm(), false);
+  }
+  scatter(s, subset_i_.data(), subset_j_.data(), n);
+}
+
+void BondedContactNecks::gather(const ParticleState& s, const int* ends_i, const int* ends_j, std::size_t count) {
+  for (std::size_t m = 0; m < count; ++m) {
+    const int i = ends_i[m];
+    const int j = ends_j[m];
+    d_.set(m, s.x[i] - s.x[j]);
+    dv_.set(m, s.v[i] - s.v[j]);
+    w_sum_.set(m, s.w[i] + s.w[j]);
+    w_diff_.set(m, s.w[i] - s.w[j]);
   }
 }
 
-void BondedContactNecks::scatter(ParticleState& s) const {
-  for (std::size_t k = 0; k < i_.size(); ++k) {
-    const Vec3 f = force_i_.get(k);
-    s.f[i_[k]] += f;
-    s.f[j_[k]] -= f;
-    s.tau[i_[k]] += torque_i_.get(k);
-    s.tau[j_[k]] += torque_j_.get(k);
+void BondedContactNecks::scatter(ParticleState& s, const int* ends_i, const int* ends_j, std::size_t count) const {
+  for (std::size_t m = 0; m < count; ++m) {
+    const Vec3 f = force_i_.get(m);
+    s.f[ends_i[m]] += f;
+    s.f[ends_j[m]] -= f;
+    s.tau[ends_i[m]] += torque_i_.get(m);
+    s.tau[ends_j[m]] += torque_j_.get(m);
   }
 }
 

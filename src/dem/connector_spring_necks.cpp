@@ -44,10 +44,11 @@ double ConnectorSpringNecks::spring_energy(std::size_t k, int spring, const Vec3
   return 0.5 * k_ * stretch * stretch;
 }
 
-void ConnectorSpringNecks::add_forces(ParticleState& s, double /*hist_dt*/) {
+void ConnectorSpringNecks::add_forces(ParticleState& s, double /*hist_dt*/, const ForceScope& scope) {
   for (std::size_t k = 0; k < necks_.size(); ++k) {
     const int i = necks_[k].i;
     const int j = necks_[k].j;
+    if (!scope.covers(static_cast<std::size_t>(i), static_cast<std::size_t>(j))) continue;
     const Eigen::Matrix3d rot_i = s.q[i].toRotationMatrix();
     const Eigen::Matrix3d rot_j = s.q[j].toRotationMatrix();
     double energy = 0.0;

@@ -18,24 +18,26 @@ std::string PairForces::name() const {
   return s;
 }
 
-void PairForces::add_forces(ParticleState& state, double hist_dt) {
+void PairForces::add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) {
   const ContactParams none{};
   with_modes(contact_ ? *contact_ : none, [&]<class M>() {
-    if (contact_ && hamaker_) loop<true, M, true>(state, hist_dt);
-    else if (contact_) loop<true, M, false>(state, hist_dt);
-    else if (hamaker_) loop<false, M, true>(state, hist_dt);
+    if (contact_ && hamaker_) loop<true, M, true>(state, hist_dt, scope);
+    else if (contact_) loop<true, M, false>(state, hist_dt, scope);
+    else if (hamaker_) loop<false, M, true>(state, hist_dt, scope);
   });
 }
 
 // The centre distance is taken only for a frictional contact: the Hamaker
 // force comes from |d|^2 (HamakerForce::over_distance).
 template <bool kContact, class M, bool kHamaker>
-void PairForces::loop(ParticleState& s, double hist_dt) {
+void PairForces::loop(ParticleState& s, double hist_dt, const ForceScope& scope) {
   const double R = radius_;
   const double cut = pairs_->cutoff();
   const double cut2 = cut * cut;
   const double touch2 = 4.0 * R * R;
+  const bool scoped = scope.active != nullptr;  // (read once: the loop writes to memory)
   for (PairEntry& e : pairs_->entries()) {
+    if (scoped && !scope.covers(static_cast<std::size_t>(e.i), static_cast<std::size_t>(e.j))) continue;
     const Vec3 d = s.x[e.i] - s.x[e.j];
     const double r2 = d.squaredNorm();
     const bool touching = r2 < touch2;

@@ -108,7 +108,39 @@ std::vector<std::string> Simulation::active_interactions() const {
   return names;
 }
 
+void Simulation::add_terms(double hist_dt, const ForceScope& scope) {
+  for (const auto& it : interactions_) it->add_forces(state_, hist_dt, scope);
+  if (necks_) necks_->add_forces(state_, hist_dt, scope);
+}
+
 void Simulation::compute_forces(double hist_dt) {
+  if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
+    pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
+  }
+  if (!active_.empty()) {
+    if (frozen_part_stale()) evaluate_frozen_part();
+    state_.f = frozen_f_;
+    state_.tau = frozen_tau_;
+    add_terms(hist_dt, ForceScope{&active_, false});
+    return;
+  }
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    state_.f[i].setZero();
+    state_.tau[i].setZero();
+  }
+  add_terms(hist_dt, ForceScope{});
+}
+
+void Simulation::set_active_set(std::vector<std::uint8_t> active) {
+  if (!active.empty() && active.size() != state_.size()) {
+    throw std::invalid_argument("the active set must mark every particle");
+  }
+  active_ = std::move(active);
+  if (!active_.empty()) evaluate_frozen_part();
+  compute_forces(0.0);
+}
+
+void Simulation::evaluate_frozen_part() {
   if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
     pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
   }
@@ -116,8 +148,17 @@ void Simulation::compute_forces(double hist_dt) {
     state_.f[i].setZero();
     state_.tau[i].setZero();
   }
-  for (const auto& it : interactions_) it->add_forces(state_, hist_dt);
-  if (necks_) necks_->add_forces(state_, hist_dt);
+  add_terms(0.0, ForceScope{&active_, true});
+  frozen_f_ = state_.f;
+  frozen_tau_ = state_.tau;
+  frozen_x_ = state_.x;
+}
+
+bool Simulation::frozen_part_stale() const {
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    if (!active_[i] && state_.x[i] != frozen_x_[i]) return true;
+  }
+  return false;
 }
 
 void Simulation::step() {
@@ -130,6 +171,14 @@ void Simulation::step() {
   // Half kicks of the particles: with the physical masses, or the
   // relaxation's scaled ones.
   auto kick_particles = [&]() {
+    if (!active_.empty()) {  // the resting particles stay at rest
+      for (std::size_t i = 0; i < state_.size(); ++i) {
+        if (!active_[i]) continue;
+        state_.v[i] += (half_over_m / (scaled ? scaling_.mass[i] : 1.0)) * state_.f[i];
+        state_.w[i] += (half_over_i / (scaled ? scaling_.inertia[i] : 1.0)) * state_.tau[i];
+      }
+      return;
+    }
     if (!scaled) {
       add_scaled(state_.v, half_over_m, state_.f);
       add_scaled(state_.w, half_over_i, state_.tau);

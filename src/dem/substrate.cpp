@@ -12,23 +12,24 @@ SubstrateForces::SubstrateForces(const SubstrateParams& params, std::size_t n_pa
   }
 }
 
-void SubstrateForces::add_forces(ParticleState& state, double hist_dt) {
+void SubstrateForces::add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) {
   const ContactParams none{};
-  reaction_.setZero();
   with_modes(params_.contact ? *params_.contact : none, [&]<class M>() {
-    if (params_.contact && params_.hamaker) loop<true, M, true>(state, hist_dt);
-    else if (params_.contact) loop<true, M, false>(state, hist_dt);
-    else if (params_.hamaker) loop<false, M, true>(state, hist_dt);
+    if (params_.contact && params_.hamaker) loop<true, M, true>(state, hist_dt, scope);
+    else if (params_.contact) loop<true, M, false>(state, hist_dt, scope);
+    else if (params_.hamaker) loop<false, M, true>(state, hist_dt, scope);
   });
 }
 
 template <bool kContact, class M, bool kHamaker>
-void SubstrateForces::loop(ParticleState& s, double hist_dt) {
+void SubstrateForces::loop(ParticleState& s, double hist_dt, const ForceScope& scope) {
   const Vec3 n = Vec3::UnitZ();
   const Vec3 still = Vec3::Zero();
   // At a gap of reach_m or more a particle feels nothing of the substrate.
   const double reach_m = kHamaker ? std::max(params_.hamaker->cutoff_gap_m, 0.0) : 0.0;
+  const bool scoped = scope.active != nullptr;  // (read once: the loop writes to memory)
   for (std::size_t i = 0; i < s.size(); ++i) {
+    if (scoped && !scope.covers(i)) continue;
     const double gap = s.x[i].z() - params_.z_m - radius_;
     if (gap >= reach_m) {
       if constexpr (kContact) contacts_.release(i);
@@ -38,7 +39,6 @@ void SubstrateForces::loop(ParticleState& s, double hist_dt) {
     if constexpr (kContact) f = contacts_.force<M>(i, *params_.contact, {n, gap, still}, radius_, s, hist_dt);
     if constexpr (kHamaker) f.z() -= (*hamaker_)(gap);
     s.f[i] += f;
-    reaction_ -= f;
   }
 }
 

@@ -96,7 +96,7 @@ json dynamic_document(const json& quasi_static_doc, double speed_m_s, std::uint6
   }
   json& protocol = d["protocol"];
   for (const char* key : {"step_m", "min_step_m", "max_step_m", "force_tolerance_N", "max_relax_steps", "approach_limit_m", "snap_dynamics_s",
-                          "mass_scaling"}) {
+                          "mass_scaling", "active_set"}) {
     protocol.erase(key);
   }
   protocol["profile"] = "linear";

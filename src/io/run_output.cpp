@@ -105,7 +105,13 @@ nlohmann::json run_summary(const afm::Scene& scene, const afm::Experiment& exper
                          {"min_step_m", q.min_step_m},
                          {"max_step_m", q.max_step_m},
                          {"force_tolerance_N", q.force_tolerance_N},
-                         {"max_relax_steps", q.max_relax_steps}};
+                         {"max_relax_steps", q.max_relax_steps},
+                         {"active_set", q.active_set},
+                         {"relax_moving_share", result.relaxation_steps > 0
+                                                    ? static_cast<double>(result.relaxation_particle_steps) /
+                                                          (static_cast<double>(result.relaxation_steps) *
+                                                           static_cast<double>(sim.state().size()))
+                                                    : 1.0}};
     nlohmann::json warnings = j["warnings"];
     for (const std::string& w : result.warnings) warnings.push_back(w);
     if (result.unrelaxed_steps > 0) {

@@ -213,6 +213,7 @@ afm::QuasiStaticPath read_quasi_static_path(const JsonObject& p, double z0, doub
   q.max_relax_steps = static_cast<std::uint64_t>(p.integer_or("max_relax_steps", 200000, 1, 1000000000));
   q.snap_dynamics_s = p.number_or("snap_dynamics_s", 5e-9, Range{0.0, 1e-6, false, false});
   q.mass_scaling = p.boolean_or("mass_scaling", true);
+  q.active_set = p.boolean_or("active_set", false);
   const double travel = (z0 - turn) + (q.final_z_m - turn);
   if (travel / q.min_step_m > 1e9) {
     throw p.error("min_step_m", "the path of " + number_text(travel) + " m would take more than 1e9 steps of min_step_m");

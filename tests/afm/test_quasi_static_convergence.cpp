@@ -237,3 +237,48 @@ TEST(QuasiStaticConvergence, MassScalingReachesTheSameEquilibria) {
     EXPECT_LT(d.max_away_rel * d.peak_N, 5 * tol) << name;
   }
 }
+
+// The active set (dem::RelaxationParams::active_set, issue 18): resting
+// particles keep forces below the tolerance or join the set, and the state is
+// confirmed with every term evaluated, so the equilibria are those of the full
+// relaxation; compared as for mass scaling above (the same events within one
+// min_step_m; away from them a few force tolerances), chain3 up to its neck
+// rupture. The set must have left particles at rest in some steps (chain3:
+// 94 % of the particle-steps moved), or the comparison would test nothing
+// (the dimer's set is always both particles). Not aggregate20: its curve
+// follows the relaxation path through friction (check c fails there, and
+// mass scaling moved it onto another branch); the active set, which leaves
+// 0.15 % of its particle-steps out, moves it onto another branch too (RMS
+// change 69 % of the peak, the same single event at the same base height).
+TEST(QuasiStaticConvergence, ActiveSetReachesTheSameEquilibria) {
+  for (const std::string name : {"chain3"}) {
+    const Case& c = quasi_static_case(name);
+    ASSERT_FALSE(c.scene.quasi_static->active_set) << "the scenes relax every particle by default";
+    EXPECT_EQ(c.quasi_static.relaxation_particle_steps, c.quasi_static.relaxation_steps * c.scene.dem.positions_m.size());
+    afm::Scene with_set = c.scene;
+    with_set.quasi_static->active_set = true;
+    const afm::ExperimentResult r = run(with_set);
+    ASSERT_TRUE(r.complete);
+    EXPECT_EQ(r.unrelaxed_steps, 0u);
+    const double n = static_cast<double>(c.scene.dem.positions_m.size());
+    const double moving = static_cast<double>(r.relaxation_particle_steps) / (static_cast<double>(r.relaxation_steps) * n);
+    EXPECT_LT(moving, 1.0) << name << ": the active set left no particle at rest";
+    const double min_step = c.scene.quasi_static->min_step_m;
+    const afm::SnapEvent* rupture_full = first_event_breaking(c.quasi_static);
+    const afm::SnapEvent* rupture_set = first_event_breaking(r);
+    ASSERT_EQ(rupture_full == nullptr, rupture_set == nullptr) << name;
+    if (rupture_full) EXPECT_LE(std::abs(rupture_full->base_z_m - rupture_set->base_z_m), min_step * (1 + 1e-9));
+    const fit::RefinementComparison d = fit::compare_refinement(before_first_rupture(c.quasi_static),
+                                                                before_first_rupture(r), c.scene.quasi_static->step_m);
+    const double tol = c.scene.quasi_static->force_tolerance_N;
+    std::cout << name << ", active set: moving share " << moving << ", max change " << d.max_away_rel * d.peak_N / tol
+              << " tolerances, events " << d.events_coarse << "/" << d.events_fine << "/" << d.events_matched
+              << ", shift " << d.max_event_shift_m / min_step << " min steps, RMS " << d.rms_away_rel << " of the peak; relaxation steps " << r.relaxation_steps
+              << " with the set, " << c.quasi_static.relaxation_steps << " without\n";
+    EXPECT_GT(d.events_coarse, 0u) << name;
+    EXPECT_EQ(d.events_matched, d.events_coarse) << name;
+    EXPECT_EQ(d.events_fine, d.events_coarse) << name;
+    EXPECT_LE(d.max_event_shift_m, min_step * (1 + 1e-9)) << name;
+    EXPECT_LT(d.max_away_rel * d.peak_N, 5 * tol) << name;
+  }
+}

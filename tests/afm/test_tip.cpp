@@ -50,7 +50,7 @@ TEST(Tip, PyramidEdgeCountsOneSurface) {
   for (double h : {1.5e-9, 3e-9, 8e-9}) {
     dem::ParticleState s({edge_point + (R + h) * bisector});
     afm::TipBody tip = hamaker_tip(pyramid, 1);
-    tip.add_forces(s, 0.0);
+    tip.add_forces(s, 0.0, {});
     const double expected = dem::sphere_plane_attraction(1e-18, R, h);
     EXPECT_NEAR(s.f[0].norm() / expected, 1.0, 1e-9) << "h = " << h;
     EXPECT_NEAR(s.f[0].normalized().dot(-bisector), 1.0, 1e-9);
@@ -63,7 +63,7 @@ TEST(Tip, PyramidApexCountsOneSurface) {
   const double h = 2e-9;
   dem::ParticleState s({Vec3(0, 0, -(R + h))});
   afm::TipBody tip = hamaker_tip(afm::TipGeometry::published_pyramid(R), 1);
-  tip.add_forces(s, 0.0);
+  tip.add_forces(s, 0.0, {});
   EXPECT_NEAR(s.f[0].z() / dem::sphere_plane_attraction(1e-18, R, h), 1.0, 1e-12);
   EXPECT_NEAR(tip.force_z_N(), -s.f[0].z(), 1e-24);
 }
@@ -77,7 +77,7 @@ TEST(Tip, SphereTipUsesTheUnequalSphereLaw) {
   // put the particle at gap h below-left of the tip centre (0, 0, r_tip)
   const Vec3 dir = Vec3(0.6, 0.0, -0.8);
   s.x[0] = Vec3(0, 0, r_tip) + (r_tip + R + h) * dir;
-  tip.add_forces(s, 0.0);
+  tip.add_forces(s, 0.0, {});
   EXPECT_NEAR(s.f[0].norm() / dem::sphere_sphere_attraction(1e-18, R, r_tip, h), 1.0, 1e-12);
   EXPECT_NEAR(s.f[0].normalized().dot(-dir), 1.0, 1e-12);
   // Derjaguin limit for small gaps: A R_eff / (6 h^2), R_eff = R R_tip / (R + R_tip)
@@ -107,7 +107,7 @@ TEST(Tip, PyramidFacePlaneSkipChangesNoForce) {
         if (gap < 0.0) continue;  // overlapping the tip: not a state a run reaches
         dem::ParticleState s({x});
         afm::TipBody tip = hamaker_tip(pyramid, 1);
-        tip.add_forces(s, 0.0);
+        tip.add_forces(s, 0.0, {});
         const Vec3 expected = -hamaker(gap) * sp.normal;
         ASSERT_TRUE((s.f[0] - expected).norm() <= 1e-12 * expected.norm()) << x.transpose() << " gap " << gap;
         (gap < law.cutoff_gap_m ? interacting : skipped) += 1;

@@ -90,7 +90,7 @@ void compare_over_steps(const dem::ContactParams& params) {
       s.v[i] += 0.1 * u(rng) * random_unit(rng);
     }
     dem::ParticleState a = s, b = s;
-    fast.add_forces(a, kDt);
+    fast.add_forces(a, kDt, {});
     ref.add_forces(b, kDt);
     for (std::size_t i = 0; i < s.size(); ++i) {
       expect_close(a.f[i], b.f[i], "force", step, i);

@@ -53,7 +53,7 @@ Initial initial(dem::NeckModelKind model, dem::NeckRestLength rest) {
   s.q[0] = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3(0, 1, 1).normalized()));
   s.q[1] = Eigen::Quaterniond(Eigen::AngleAxisd(-1.3, Vec3::UnitX()));
   auto necks = dem::NeckModel::create(params(model, rest), {{0, 1, 1e-20}}, s, R);
-  necks->add_forces(s, 0.0);
+  necks->add_forces(s, 0.0, {});
   return {s.f[0], necks->neck_energies_J(s)[0]};
 }
 

@@ -43,7 +43,7 @@ Response displace(dem::NeckModelKind model, const Vec3& dx, const Vec3& dtheta) 
   s.v[0] = dx / h;
   if (dtheta.norm() > 0) s.q[0] = Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()));
   s.w[0] = dtheta / h;
-  necks->add_forces(s, h);
+  necks->add_forces(s, h, {});
   return {s.f[0], s.tau[0]};
 }
 

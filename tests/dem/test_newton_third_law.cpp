@@ -72,7 +72,7 @@ void check_neck_model(dem::NeckModel& model, dem::ParticleState& s, double dt, i
       s.f[k].setZero();
       s.tau[k].setZero();
     }
-    model.add_forces(s, dt);
+    model.add_forces(s, dt, {});
     EXPECT_EQ(s.f[1], Vec3(-s.f[0])) << what;  // applied as +f and -f to zeroed accumulators
     expect_balanced(s.x, s.f, s.tau, what);
     for (std::size_t k = 0; k < s.size(); ++k) {

@@ -58,6 +58,10 @@ struct ExperimentResult {
   bool quasi_static = false;
   std::vector<SnapEvent> events;
   std::size_t unrelaxed_steps = 0;     // rows whose relaxation ran out of max_relax_steps
+  // Relaxation steps in all (discarded trials too) and the particle-steps
+  // integrated in them (fewer than steps times particles with the active set).
+  std::uint64_t relaxation_steps = 0;
+  std::uint64_t relaxation_particle_steps = 0;
   std::vector<std::string> warnings;
 };
 

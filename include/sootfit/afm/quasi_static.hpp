@@ -32,6 +32,7 @@ struct QuasiStaticPath {
   std::uint64_t max_relax_steps = 0;     // ... within this many relaxation steps
   double snap_dynamics_s = 0.0;          // a located snap first runs this long with ordinary dynamics
   bool mass_scaling = true;              // relaxation inertia scaled (dem::RelaxationParams::mass_scaling)
+  bool active_set = false;               // only unbalanced particles move (dem::RelaxationParams::active_set)
 };
 
 // A snap between two equilibria of the curve.

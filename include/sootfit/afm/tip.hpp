@@ -58,7 +58,7 @@ class TipBody final : public dem::CopyableInteraction<TipBody> {
   TipBody(const TipParams& params, const Protocol& protocol, double x_m, double y_m,
           std::optional<CoupledCantilever> cantilever, std::size_t n_particles, double radius_m);
 
-  void add_forces(dem::ParticleState& state, double hist_dt) override;
+  void add_forces(dem::ParticleState& state, double hist_dt, const dem::ForceScope& scope) override;
   double potential_energy(const dem::ParticleState& state) const override;
   std::string name() const override { return "tip"; }
   void kick(double half_dt_s) override;

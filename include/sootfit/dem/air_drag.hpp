@@ -41,7 +41,7 @@ double rotational_slip_correction(double knudsen);
 class AirDrag : public CopyableInteraction<AirDrag> {
  public:
   AirDrag(const AirDragParams& params, double radius_m);
-  void add_forces(ParticleState& state, double hist_dt) override;
+  void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) override;
   double potential_energy(const ParticleState&) const override { return 0.0; }
   std::string name() const override { return "air_drag"; }
 

@@ -25,6 +25,20 @@
 // depends on inertia, so the equilibria stay where they are; what changes
 // is the path, as with FIRE itself.
 //
+// Active set (RelaxationParams::active_set, off by default): only the
+// particles with an unbalanced force or torque (above active_fraction of the
+// tolerance) and their neighbours (necks and pair-list partners) move; the
+// others rest, their terms among themselves evaluated once and kept
+// (Simulation::set_active_set), so that every particle's force is the whole
+// of its terms at every step and the equilibrium test is the same. Every
+// active_every steps the set widens by the particles (and their neighbours)
+// whose forces have grown since; none leaves it within a relaxation. Resting
+// particles cannot move an equilibrium (their forces are below the
+// tolerance, or they join); what changes is the path, as with FIRE itself,
+// and the state is confirmed with every term evaluated. What it saves on an
+// aggregate held by stiff necks is small: a load anywhere unbalances the
+// whole load path within a few updates (README, Performance).
+//
 // Equilibrium: with every velocity set to zero, the largest net force on
 // any particle and on any free coordinate is below the force tolerance, and
 // the largest torque below the torque tolerance.
@@ -64,6 +78,11 @@ struct RelaxationParams {
   // only means proportionally heavier particles).
   bool mass_scaling = true;
   double scaled_dt_max_factor = 40.0;
+  // The active set (above): whether, how often it is chosen, and the share
+  // of the tolerances above which a particle counts as unbalanced.
+  bool active_set = false;
+  std::uint64_t active_every = 50;
+  double active_fraction = 0.5;
   // Asked every check_every steps: true gives the relaxation up (the
   // quasi-static protocol stops a step as soon as it snaps, to take it again smaller).
   std::function<bool()> abandon;
@@ -78,6 +97,9 @@ struct RelaxationResult {
   bool stopped = false;          // a stop request ended it
   bool abandoned = false;        // params.abandon ended it
   std::uint64_t steps = 0;
+  // Particle-steps integrated (steps times the particles moving in each; with
+  // the active set, fewer than steps times all).
+  std::uint64_t particle_steps = 0;
   double max_force_N = 0.0;      // at the end, with velocities zeroed when converged
   double max_torque_N_m = 0.0;
 };

@@ -2,6 +2,7 @@
 // An interaction adds forces and torques to the particle state. A simulation
 // holds only the interactions its scene enabled (OpenMM-style: adding one
 // never touches the integrator).
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,12 +19,32 @@ struct FreeCoordinate {
   double force_N;        // net force on it at the last evaluation
 };
 
+// Which of its terms an evaluation adds (the relaxation's active set,
+// Simulation::set_active_set). Without a mask, every term. With a mask of the
+// particles that move, either the active part (every term with at least one
+// moving particle, and every term with a moving body such as the tip) or the
+// frozen part (the terms among resting particles only, with the static
+// bodies: the substrate, the still air). The two parts add up to the whole.
+struct ForceScope {
+  const std::vector<std::uint8_t>* active = nullptr;
+  bool frozen_part = false;
+
+  // A term of particle i alone (with a static body).
+  bool covers(std::size_t i) const { return !active || (((*active)[i] != 0) != frozen_part); }
+  // A term between particles i and j.
+  bool covers(std::size_t i, std::size_t j) const {
+    return !active || ((((*active)[i] | (*active)[j]) != 0) != frozen_part);
+  }
+  // The terms with a moving body (the tip): all in the active part.
+  bool covers_moving_body() const { return !frozen_part; }
+};
+
 class Interaction {
  public:
   virtual ~Interaction() = default;
-  // Adds to state.f and state.tau. History springs advance by hist_dt (the
-  // time step, or 0 when forces are only evaluated).
-  virtual void add_forces(ParticleState& state, double hist_dt) = 0;
+  // Adds to state.f and state.tau the terms `scope` covers. History springs
+  // advance by hist_dt (the time step, or 0 when forces are only evaluated).
+  virtual void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) = 0;
   // Potential energy at the current state (J), for energy balances.
   virtual double potential_energy(const ParticleState& state) const = 0;
   virtual std::string name() const = 0;

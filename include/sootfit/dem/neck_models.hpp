@@ -16,7 +16,7 @@ class BondedContactNecks final : public NeckModel {
  public:
   BondedContactNecks(const ContactParams& params, std::vector<Neck> necks, const ParticleState& state,
                      double radius_m, NeckRestLength rest);
-  void add_forces(ParticleState& state, double hist_dt) override;
+  void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) override;
   double potential_energy(const ParticleState& state) const override;
   double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return false; }
@@ -30,13 +30,17 @@ class BondedContactNecks final : public NeckModel {
   // gather (the pair's relative motion into the arrays below), compute (the
   // contact law on those arrays only, a loop the compiler vectorises) and
   // scatter (the forces onto the particles, in the order the contact law
-  // adds them, so that each particle's sum is formed as before).
+  // adds them, so that each particle's sum is formed as before). With a
+  // scope that leaves necks out, the same passes run over the covered necks
+  // alone, their history springs copied into compact arrays and back.
   template <class M, bool kTrackEnergy>
   void add_forces_impl(ParticleState& state, double hist_dt);
-  void gather(const ParticleState& state);
   template <class M, bool kTrackEnergy>
-  void compute(double hist_dt);
-  void scatter(ParticleState& state) const;
+  void add_forces_subset(ParticleState& state, double hist_dt, const ForceScope& scope);
+  // The relative motion of `count` necks (ends ends_i[m], ends_j[m]) into
+  // the scratch arrays at m, and their forces from there onto their ends.
+  void gather(const ParticleState& state, const int* ends_i, const int* ends_j, std::size_t count);
+  void scatter(ParticleState& state, const int* ends_i, const int* ends_j, std::size_t count) const;
   void erase_model_data(std::size_t k) override;
   // Energy of neck k at separation dist_m; the normal spring counts in
   // compression only when with_compression (E_neck leaves it out).
@@ -51,6 +55,12 @@ class BondedContactNecks final : public NeckModel {
   // Per neck, scratch of one evaluation: x_i - x_j, v_i - v_j, w_i + w_j,
   // w_i - w_j (gathered), the force on i and the torques on i and j.
   Vec3Array d_, dv_, w_sum_, w_diff_, force_i_, torque_i_, torque_j_;
+  // A subset's evaluation (add_forces_subset): the covered necks, and their
+  // history springs and rest lengths, compact, in the first entries.
+  std::vector<std::size_t> subset_;
+  std::vector<int> subset_i_, subset_j_;
+  Vec3Array subset_xi_t_, subset_xi_r_;
+  std::vector<double> subset_xi_o_, subset_rest_;
 };
 
 // The seed's model: five material points per particle (the contact point and
@@ -68,7 +78,7 @@ class ConnectorSpringNecks final : public NeckModel {
 
   ConnectorSpringNecks(double k_N_m, double gamma_kg_s, std::vector<Neck> necks,
                        const ParticleState& state, double radius_m, NeckRestLength rest);
-  void add_forces(ParticleState& state, double hist_dt) override;
+  void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) override;
   double potential_energy(const ParticleState& state) const override;
   double neck_energy_J(std::size_t k, const ParticleState& state) const override;
   bool needs_orientation() const override { return true; }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sootfit/dem/contact_law.hpp"
+#include "sootfit/dem/interaction.hpp"
 #include "sootfit/dem/pair_list.hpp"
 
 namespace sootfit::dem {
@@ -56,7 +57,8 @@ class NeckModel {
 
   // Adds neck forces and torques to state.f / state.tau and records each
   // neck's stored energy at this state (for break_overstressed).
-  virtual void add_forces(ParticleState& state, double hist_dt) = 0;
+  // (Only the necks `scope` covers: the others keep their history and energy.)
+  virtual void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) = 0;
   // Elastic energy of all necks (compression included), for energy balances.
   virtual double potential_energy(const ParticleState& state) const = 0;
   virtual bool needs_orientation() const = 0;

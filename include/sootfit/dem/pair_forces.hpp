@@ -14,7 +14,7 @@ class PairForces final : public CopyableInteraction<PairForces> {
   // Either part may be absent; an absent part is compiled out of the loop.
   PairForces(std::optional<ContactParams> contact, std::optional<HamakerLaw> hamaker, PairList& pairs,
              double radius_m);
-  void add_forces(ParticleState& state, double hist_dt) override;
+  void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) override;
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override;
   // Pairs in frictional contact (touching and not joined by a neck).
@@ -22,7 +22,7 @@ class PairForces final : public CopyableInteraction<PairForces> {
 
  private:
   template <bool kContact, class M, bool kHamaker>
-  void loop(ParticleState& state, double hist_dt);
+  void loop(ParticleState& state, double hist_dt, const ForceScope& scope);
 
   std::optional<ContactParams> contact_;
   std::optional<HamakerForce> hamaker_;

@@ -47,6 +47,17 @@ class Simulation {
   };
   void set_inertia_scaling(InertiaScaling scaling) { scaling_ = std::move(scaling); }
   const InertiaScaling& inertia_scaling() const { return scaling_; }
+  // The relaxation's active set (fire_relaxation.hpp): only the particles
+  // marked 1 move (the others keep their positions, and their velocities
+  // must be zero); the bodies (the tip) move as always. The terms among the
+  // resting particles alone (ForceScope's frozen part) are evaluated here,
+  // once, and kept while the set stands (evaluated again if a resting
+  // particle is moved from outside, as the tip's hanging cluster is); each
+  // step then evaluates the rest, so that every particle's force stays the
+  // whole of its terms. An empty mask ends it: every particle moves and every
+  // term is evaluated.
+  void set_active_set(std::vector<std::uint8_t> active);
+  const std::vector<std::uint8_t>& active_set() const { return active_; }
   // While held, necks at or above E_crit are kept (the quasi-static trials:
   // a neck breaks where its equilibrium energy reaches E_crit, not where a
   // relaxation path overshoots it); necks_overstressed() says whether any is.
@@ -94,6 +105,12 @@ class Simulation {
 
  private:
   void compute_forces(double hist_dt);
+  // Every interaction's and the necks' terms in `scope`, added to f and tau.
+  void add_terms(double hist_dt, const ForceScope& scope);
+  // The frozen part at the present positions, and whether a resting particle
+  // has moved since it was evaluated.
+  void evaluate_frozen_part();
+  bool frozen_part_stale() const;
   void check_stability(double max_speed2, double max_spin2) const;
   void check_rupture_resolved(const NeckBreak& b) const;
   // What the instability message advises about the time step.
@@ -109,6 +126,9 @@ class Simulation {
   bool track_orientation_ = false;
   TimeStepEstimate estimate_;
   InertiaScaling scaling_;
+  std::vector<std::uint8_t> active_;     // empty: every particle moves
+  std::vector<Vec3> frozen_f_, frozen_tau_;  // the frozen part's forces and torques ...
+  std::vector<Vec3> frozen_x_;               // ... at these positions
   bool ruptures_held_ = false;
   double dt_s_ = 0.0;
   double max_step_m_ = 0.0;  // largest resolvable displacement per step

@@ -20,22 +20,19 @@ struct SubstrateParams {
 class SubstrateForces final : public CopyableInteraction<SubstrateForces> {
  public:
   SubstrateForces(const SubstrateParams& params, std::size_t n_particles, double radius_m);
-  void add_forces(ParticleState& state, double hist_dt) override;
+  void add_forces(ParticleState& state, double hist_dt, const ForceScope& scope) override;
   double potential_energy(const ParticleState& state) const override;
   std::string name() const override { return "substrate"; }
   std::vector<std::size_t> touching(const ParticleState& state) const override;
-  // Total force the particles exert on the substrate at the last evaluation.
-  const Vec3& force_on_substrate() const { return reaction_; }
 
  private:
   template <bool kContact, class M, bool kHamaker>
-  void loop(ParticleState& state, double hist_dt);
+  void loop(ParticleState& state, double hist_dt, const ForceScope& scope);
 
   SubstrateParams params_;
   std::optional<HamakerForce> hamaker_;
   double radius_;
   SurfaceContacts contacts_;
-  Vec3 reaction_ = Vec3::Zero();
 };
 
 }  // namespace sootfit::dem
