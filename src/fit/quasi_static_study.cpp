@@ -129,9 +129,15 @@ DynamicComparison compare_dynamic(const afm::ExperimentResult& quasi_static, con
   const Branches q = branches_of(quasi_static.curve), d = branches_of(dynamic.curve);
   const double window = speed_m_s * settle_s;
   auto one = [&](const Branch& qb, const Branch& db, bool approach, double& rms_out, double& rms_all_out) {
-    // Settling windows on s: (start of the snap, its end + window], and the start of the run.
+    // Settling windows on s: (start of the snap, its end + window], and a
+    // window at each end of the branch: the tip's velocity jumps there (the
+    // run starts, the tip turns, the run stops), and the dashpots pass the
+    // jump on at once (gamma times the jump, then a ringing of a fixed time).
     std::vector<std::pair<double, double>> windows;
-    if (approach && !qb.s.empty()) windows.emplace_back(qb.s.front() - 1.0, qb.s.front() + window);
+    if (!qb.s.empty()) {
+      windows.emplace_back(qb.s.front() - 1.0, qb.s.front() + window);
+      windows.emplace_back(qb.s.back() - window, qb.s.back() + 1.0);
+    }
     for (const afm::SnapEvent& e : quasi_static.events) {
       if (on_approach(e, q) != approach) continue;
       const double s_before = qb.dir * quasi_static.curve[e.row_before].base_z_m;
@@ -156,7 +162,8 @@ DynamicComparison compare_dynamic(const afm::ExperimentResult& quasi_static, con
       c.max_rel = std::max(c.max_rel, std::abs(diff));
     }
     c.rows += n_all;
-    rms_out = c.peak_N > 0 ? rms(sum, n) / c.peak_N : kUnknown;
+    // A branch whose every row lies in a window (at high speed) tells nothing: unknown, not 0.
+    rms_out = c.peak_N > 0 && n > 0 ? rms(sum, n) / c.peak_N : kUnknown;
     rms_all_out = c.peak_N > 0 ? rms(sum_all, n_all) / c.peak_N : kUnknown;
   };
   // The turnaround row belongs to both branches; on the retraction it is the one after the dwell.
@@ -425,9 +432,13 @@ std::string quasi_static_study_markdown(const QuasiStaticStudy& study) {
        "flight, then ringing on its contact springs. It lasts a fixed time (these decay within nanoseconds), i.e. a base "
        "travel of v times that time, which vanishes as v -> 0. The quasi-static rows inside a settling window, from the "
        "equilibrium before each snap to v * "
-    << num(opt.settle_s) << " s past the equilibrium after it, and the first v * " << num(opt.settle_s)
-    << " s of the dynamic run (which starts from the unrelaxed configuration, while the quasi-static run relaxes it "
-       "first), are left out of the RMS; the column `every row` keeps them. Their number is `left out`.\n"
+    << num(opt.settle_s) << " s past the equilibrium after it, and within v * " << num(opt.settle_s)
+    << " s of each end of a branch, are left out of the RMS; the column `every row` keeps them. Their number is "
+       "`left out`. At the ends of the branches the tip's velocity jumps: the dynamic run starts (from the unrelaxed "
+       "configuration, while the quasi-static run relaxes it first), the tip turns from -v to +v, and the run stops "
+       "(its last sample is taken with the tip at rest). A dashpot passes such a jump on at once: a particle held by "
+       "the tip feels gamma_n times the jump (on the dimer, 5e-9 kg/s x 0.03 m/s = 0.15 nN at the stop, 19 % of its "
+       "peak, in the last row), then rings for a fixed time, like a snap.\n"
     << "- The dynamic curve is sampled every " << num(opt.sample_spacing_fraction) << " min_step_m of base travel, finer "
        "than the quasi-static rows, so its interpolation adds nothing measurable.\n\n"
     << "| scene | v (m/s) | RMS approach | RMS retract | every row: approach, retract | rows (left out) | max outside windows | dynamic steps | wall (s) | passes |\n"

@@ -123,17 +123,39 @@ TEST(QuasiStaticConvergence, ACurveAgainstItselfDiffersByNothing) {
   EXPECT_EQ(dyn["protocol"]["final_height_m"], c.file.doc["protocol"]["final_height_m"]);
 }
 
+// The settling windows at the ends of the branches: a dynamic curve equal to
+// the quasi-static one except at the turnaround and at the stop (where the
+// linear profile's tip jumps in velocity and a dashpot passes the jump on)
+// differs by nothing outside the windows, and by that spike over every row.
+TEST(QuasiStaticConvergence, TheTurnaroundAndTheStopLieInSettlingWindows) {
+  afm::ExperimentResult qs, dyn;
+  qs.quasi_static = true;
+  auto row = [](double z, double f) { return afm::CurveSample{0.0, z, z, f, f, 0, true, 0}; };
+  for (int k = 0; k <= 20; ++k) qs.curve.push_back(row(20e-9 - k * 1e-9, -1e-10 * k / 20.0));   // approach to 0
+  for (int k = 1; k <= 20; ++k) qs.curve.push_back(row(k * 1e-9, -1e-10 * (20 - k) / 20.0));  // retract
+  dyn.curve = qs.curve;
+  dyn.curve[20].force_apparent_N += 5e-10;   // the turnaround
+  dyn.curve.back().force_apparent_N += 2e-10;  // the stop
+  const double v = 0.1, settle = 2e-9;  // windows of v * settle = 0.2 nm, less than a row
+  const fit::DynamicComparison d = fit::compare_dynamic(qs, dyn, v, settle);
+  EXPECT_EQ(d.rms_approach_rel, 0.0);
+  EXPECT_EQ(d.rms_retract_rel, 0.0);
+  EXPECT_GT(d.rms_all_approach_rel, 0.5);
+  EXPECT_GT(d.rms_all_retract_rel, 0.5);
+}
+
 // Check b on the dimer: the neck stretches under the tip attraction until it
 // breaks at about 0.8 nN and particle 1 jumps to the tip. Away from the snap
 // the dynamic curve differs only by the dashpot forces, which scale with v,
-// so the RMS should fall with v and be below 3 % of the peak at 0.03 m/s.
-// It does not yet (study of 2026-12, data/scenes/study_quasi_static/study.md):
-// the approach is at 0.13 % at 0.03 m/s but not monotone (5.4, 77, 0.43,
-// 0.13 %), and the retraction is at 136, 106, 15.4, 3.9 %: particle 1 sits on
-// the frictionless tip (tip sliding mu = 0) after its jump and rocks on it,
-// a mode whose only damping is the normal dashpot, far longer than the 2 ns
-// settling window. Disabled until that is resolved (see the README).
-TEST(QuasiStaticConvergence, DISABLED_CheckBDimerDynamicsApproachTheQuasiStaticCurve) {
+// so the RMS falls with v and is below 3 % at 0.03 m/s: 5.6, 1.3, 0.44 and
+// 0.13 % (the approach; the retraction 0.0095-0.0098 %, at 1 m/s every one of
+// its rows within a window). What made it fail before (2026-12-24: the
+// approach 77 % at 0.3 m/s, the retraction 3.9 % at 0.03 m/s) were single
+// rows at the turnaround and at the stop, where the linear profile's tip
+// jumps in velocity and the tip contact's dashpot passes gamma_n times the
+// jump on at once (0.15 nN at the stop at 0.03 m/s, 19 % of the peak): those
+// rows now lie in settling windows, as the run's start always did.
+TEST(QuasiStaticConvergence, CheckBDimerDynamicsApproachTheQuasiStaticCurve) {
   expect_falls_below(check_b("dimer", {1.0, 0.3, 0.1, 0.03}), 0.03);
 }
 
@@ -148,10 +170,12 @@ TEST(QuasiStaticConvergence, CheckBChain3AtTheSlowestSpeedIsWithinThreePercent) 
 }
 
 // The full check on chain3 is not met: the RMS does not fall monotonically
-// (9.6, 3.4, 45.6, 1.7 % on the approach at 1, 0.3, 0.1, 0.03 m/s), since at
-// 0.1 m/s the dynamic run takes another branch (which necks break is a
-// discrete outcome near a threshold). Disabled until the criterion or the
-// scene is settled (README "The quasi-static protocol: validation").
+// (10.6, 2.2, 0.72, 1.7 % on the approach at 1, 0.3, 0.1, 0.03 m/s; the
+// retraction 0.79, 0.68, 0.67, 0.67 %): after the impact the freed end
+// particle comes to rest where its path takes it, with friction, so a
+// difference of about 0.7 % of the peak stays at every speed. Disabled until
+// the criterion or the scene is settled (README "The quasi-static protocol:
+// validation").
 TEST(QuasiStaticConvergence, DISABLED_CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
   expect_falls_below(check_b("chain3", {1.0, 0.3, 0.1, 0.03}), 0.03);
 }

@@ -9,9 +9,11 @@
 //    at the quasi-static rows on the base-height axis, approach and retract
 //    branches apart, relative to the quasi-static peak |force|, must fall as
 //    v falls, and be below 3 % at the slowest speed. The rows inside a
-//    settling window (the dynamic run's start, and each snap up to v times
-//    the settling time after it) are left out of that RMS: there the dynamic
-//    curve is a transient by construction (a particle in flight, ringing),
+//    settling window (v times the settling time at each end of a branch,
+//    where the tip's velocity jumps: the start, the turnaround, the stop;
+//    and each snap up to v times the settling time after it) are left out of
+//    that RMS: there the dynamic curve is a transient by construction (a
+//    particle in flight, ringing, a dashpot passing the velocity jump on),
 //    whose width in base travel is v times a fixed time and so vanishes as
 //    v -> 0. The RMS over every row is reported beside it.
 // c. The quasi-static curve converges numerically. Halving step_m,
@@ -19,7 +21,9 @@
 //    it) changes the curve by less than 1 % of the peak force away from
 //    events (rows more than one coarse step from every event's base height)
 //    and moves each event by less than one coarse step.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -63,7 +67,13 @@ struct DynamicComparison {
   std::size_t rows = 0;               // quasi-static rows compared
   std::size_t rows_settling = 0;      // of them inside a settling window
   double peak_N = 0.0;                // the quasi-static peak |apparent force|
-  double worst_rel() const { return std::max(rms_approach_rel, rms_retract_rel); }
+  // The larger of the two branches' RMS; one that is unknown (every row in a
+  // window) gives way to the other, and both unknown is unknown.
+  double worst_rel() const {
+    if (std::isnan(rms_approach_rel)) return rms_retract_rel;
+    if (std::isnan(rms_retract_rel)) return rms_approach_rel;
+    return std::max(rms_approach_rel, rms_retract_rel);
+  }
 };
 DynamicComparison compare_dynamic(const afm::ExperimentResult& quasi_static, const afm::ExperimentResult& dynamic,
                                   double speed_m_s, double settle_s);
