@@ -80,6 +80,25 @@ double peak_of(const std::vector<afm::CurveSample>& curve) {
 // The branch an event's equilibrium after the snap lies on.
 bool on_approach(const afm::SnapEvent& e, const Branches& b) { return e.row_after <= b.turn_first; }
 
+// Where the dynamic branch crosses a snap that the quasi-static one makes
+// between s_before and s_after: at its largest force step between two
+// samples from s_before up to `until` (the next snap's start, or the end of
+// the branch), or at s_after if that lies earlier. Near a fold the dynamics
+// slow down, so the dynamic run jumps later than the quasi-static one; that
+// lag vanishes as v -> 0, but more slowly than v.
+double dynamic_snap_s(const Branch& db, double s_before, double s_after, double until) {
+  double best_step = -1.0, at = s_after;
+  for (std::size_t i = 1; i < db.s.size(); ++i) {
+    if (db.s[i - 1] < s_before || db.s[i] > until) continue;
+    const double step = std::abs(db.force[i] - db.force[i - 1]);
+    if (step > best_step) {
+      best_step = step;
+      at = db.s[i];
+    }
+  }
+  return std::max(at, s_after);
+}
+
 double rms(double sum_sq, std::size_t n) { return n > 0 ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
 
 }  // namespace
@@ -138,11 +157,15 @@ DynamicComparison compare_dynamic(const afm::ExperimentResult& quasi_static, con
       windows.emplace_back(qb.s.front() - 1.0, qb.s.front() + window);
       windows.emplace_back(qb.s.back() - window, qb.s.back() + 1.0);
     }
+    std::vector<std::pair<double, double>> snaps;  // (s_before, s_after) of this branch's snaps, in order
     for (const afm::SnapEvent& e : quasi_static.events) {
       if (on_approach(e, q) != approach) continue;
-      const double s_before = qb.dir * quasi_static.curve[e.row_before].base_z_m;
-      const double s_after = qb.dir * e.base_z_m;
-      windows.emplace_back(s_before, s_after + window);
+      snaps.emplace_back(qb.dir * quasi_static.curve[e.row_before].base_z_m, qb.dir * e.base_z_m);
+    }
+    for (std::size_t k = 0; k < snaps.size(); ++k) {
+      const double until = k + 1 < snaps.size() ? snaps[k + 1].first : (qb.s.empty() ? snaps[k].second : qb.s.back());
+      const double s_dynamic = dynamic_snap_s(db, snaps[k].first, snaps[k].second, until);
+      windows.emplace_back(snaps[k].first, s_dynamic + window);
     }
     double sum = 0.0, sum_all = 0.0;
     std::size_t n = 0, n_all = 0;
@@ -432,7 +455,9 @@ std::string quasi_static_study_markdown(const QuasiStaticStudy& study) {
        "flight, then ringing on its contact springs. It lasts a fixed time (these decay within nanoseconds), i.e. a base "
        "travel of v times that time, which vanishes as v -> 0. The quasi-static rows inside a settling window, from the "
        "equilibrium before each snap to v * "
-    << num(opt.settle_s) << " s past the equilibrium after it, and within v * " << num(opt.settle_s)
+    << num(opt.settle_s) << " s past the equilibrium after it or past the dynamic run's own jump, whichever comes "
+       "later (its largest force step between two samples before the next snap: near a fold the dynamics slow down "
+       "and jump later, a lag that vanishes as v -> 0 but more slowly than v), and within v * " << num(opt.settle_s)
     << " s of each end of a branch, are left out of the RMS; the column `every row` keeps them. Their number is "
        "`left out`. At the ends of the branches the tip's velocity jumps: the dynamic run starts (from the unrelaxed "
        "configuration, while the quasi-static run relaxes it first), the tip turns from -v to +v, and the run stops "

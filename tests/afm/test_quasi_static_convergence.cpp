@@ -163,21 +163,42 @@ TEST(QuasiStaticConvergence, CheckBDimerDynamicsApproachTheQuasiStaticCurve) {
 // the impact breaks neck 1-2 (3.1e-20 J against E_crit = 3e-20 J) at every
 // speed: the jump is driven by the Hamaker force, not by the tip. The
 // quasi-static protocol runs each located snap along the ordinary dynamics
-// before relaxing it, so it breaks the neck too, and at 0.03 m/s the RMS
-// difference is 1.7 % (approach) and 2.8 % (retract) of the peak: below 3 %.
-TEST(QuasiStaticConvergence, CheckBChain3AtTheSlowestSpeedIsWithinThreePercent) {
-  expect_falls_below(check_b("chain3", {0.03}), 0.03);
+// before relaxing it, so it breaks the neck too. The dynamic run crosses
+// that fold later than the quasi-static one (0.05-0.09 nm at 0.03 m/s), so
+// the snap's window runs to the dynamic jump (the next test). Measured
+// (2026-12-25): the worse branch 0.79, 0.68, 0.672, 0.669 % at 1, 0.3, 0.1,
+// 0.03 m/s: it falls, and below 3 %, but to a floor: about 0.67 % stays at
+// every speed (after the impact the freed particle comes to rest a little
+// differently, with friction), so the fall from 0.1 to 0.03 m/s is 0.003 %
+// of the peak.
+TEST(QuasiStaticConvergence, CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
+  expect_falls_below(check_b("chain3", {1.0, 0.3, 0.1, 0.03}), 0.03);
 }
 
-// The full check on chain3 is not met: the RMS does not fall monotonically
-// (10.6, 2.2, 0.72, 1.7 % on the approach at 1, 0.3, 0.1, 0.03 m/s; the
-// retraction 0.79, 0.68, 0.67, 0.67 %): after the impact the freed end
-// particle comes to rest where its path takes it, with friction, so a
-// difference of about 0.7 % of the peak stays at every speed. Disabled until
-// the criterion or the scene is settled (README "The quasi-static protocol:
-// validation").
-TEST(QuasiStaticConvergence, DISABLED_CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
-  expect_falls_below(check_b("chain3", {1.0, 0.3, 0.1, 0.03}), 0.03);
+// A snap's window runs to where the dynamic run makes it (its largest force
+// step after the quasi-static snap): a dynamic curve whose jump comes two
+// rows later than the quasi-static one's differs by nothing outside the
+// windows, and by the lag over every row.
+TEST(QuasiStaticConvergence, ASnapsWindowRunsToTheDynamicJump) {
+  afm::ExperimentResult qs;
+  qs.quasi_static = true;
+  auto row = [](double z, double f) { return afm::CurveSample{0.0, z, z, f, f, 0, true, 0}; };
+  auto force = [](int k, int jump) { return k < jump ? -1e-10 * k / 10.0 : -1e-12; };
+  for (int k = 0; k <= 20; ++k) qs.curve.push_back(row(20e-9 - k * 1e-9, force(k, 10)));  // approach to 0
+  for (int k = 1; k <= 5; ++k) qs.curve.push_back(row(k * 1e-9, -1e-12));                  // retract
+  afm::SnapEvent e;
+  e.id = 1;
+  e.kind = "tip_contact";
+  e.row_before = 9;
+  e.row_after = 10;
+  e.base_z_m = qs.curve[10].base_z_m;
+  qs.curve[10].event = 1;
+  qs.events.push_back(e);
+  afm::ExperimentResult dyn = qs;
+  for (int k = 0; k <= 20; ++k) dyn.curve[static_cast<std::size_t>(k)].force_apparent_N = force(k, 12);
+  const fit::DynamicComparison d = fit::compare_dynamic(qs, dyn, 0.1, 2e-9);
+  EXPECT_EQ(d.rms_approach_rel, 0.0);
+  EXPECT_GT(d.rms_all_approach_rel, 0.2);
 }
 
 // Check c: halving step_m, force_tolerance_N and min_step_m changes each

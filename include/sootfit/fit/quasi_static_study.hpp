@@ -11,7 +11,9 @@
 //    v falls, and be below 3 % at the slowest speed. The rows inside a
 //    settling window (v times the settling time at each end of a branch,
 //    where the tip's velocity jumps: the start, the turnaround, the stop;
-//    and each snap up to v times the settling time after it) are left out of
+//    and each snap up to v times the settling time after it, or after the
+//    dynamic run's own jump when that comes later, as it does near a fold)
+//    are left out of
 //    that RMS: there the dynamic curve is a transient by construction (a
 //    particle in flight, ringing, a dashpot passing the velocity jump on),
 //    whose width in base travel is v times a fixed time and so vanishes as
