@@ -129,12 +129,13 @@ class QuasiStaticRun {
 
   std::uint64_t work_steps() const { return work_steps_; }
 
+ private:
+  // Every relaxation's steps and particle-steps (summary.json: relax_moving_share).
   void count_relaxation(const dem::RelaxationResult& r) {
     result_.relaxation_steps += r.steps;
     result_.relaxation_particle_steps += r.particle_steps;
   }
 
- private:
   double apparent_N() const {
     return tip_.coupled() ? scene_.cantilever.k_c_N_m * tip_.deflection_m() : tip_.force_z_N();
   }

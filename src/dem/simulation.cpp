@@ -108,15 +108,19 @@ std::vector<std::string> Simulation::active_interactions() const {
   return names;
 }
 
+void Simulation::update_pair_list() {
+  if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
+    pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
+  }
+}
+
 void Simulation::add_terms(double hist_dt, const ForceScope& scope) {
   for (const auto& it : interactions_) it->add_forces(state_, hist_dt, scope);
   if (necks_) necks_->add_forces(state_, hist_dt, scope);
 }
 
 void Simulation::compute_forces(double hist_dt) {
-  if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
-    pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
-  }
+  update_pair_list();
   if (!active_.empty()) {
     if (frozen_part_stale()) evaluate_frozen_part();
     state_.f = frozen_f_;
@@ -141,9 +145,7 @@ void Simulation::set_active_set(std::vector<std::uint8_t> active) {
 }
 
 void Simulation::evaluate_frozen_part() {
-  if (pair_list_ && pair_list_->needs_rebuild(state_.x)) {
-    pair_list_->build(state_.x, necks_ ? necks_->bonded_pairs() : std::vector<PairIndex>{});
-  }
+  update_pair_list();
   for (std::size_t i = 0; i < state_.size(); ++i) {
     state_.f[i].setZero();
     state_.tau[i].setZero();

@@ -105,6 +105,8 @@ class Simulation {
 
  private:
   void compute_forces(double hist_dt);
+  // Rebuilds the pair list when a particle has moved past its skin.
+  void update_pair_list();
   // Every interaction's and the necks' terms in `scope`, added to f and tau.
   void add_terms(double hist_dt, const ForceScope& scope);
   // The frozen part at the present positions, and whether a resting particle
