@@ -112,8 +112,7 @@ bool within(const ForceResidual& r, const RelaxationParams& p) {
 
 // The active set for the forces now: the particles whose force or torque
 // exceeds active_fraction of its tolerance, and their neighbours (the other
-// ends of their necks and of their pair-list entries). Empty when that is
-// every particle (nothing to leave out).
+// ends of their necks and of their pair-list entries).
 std::vector<std::uint8_t> choose_active_set(const Simulation& sim, const RelaxationParams& p) {
   const ParticleState& s = sim.state();
   const std::size_t n = s.size();
@@ -134,21 +133,19 @@ std::vector<std::uint8_t> choose_active_set(const Simulation& sim, const Relaxat
   if (sim.pair_list()) {
     for (const PairEntry& e : sim.pair_list()->entries()) join(static_cast<std::size_t>(e.i), static_cast<std::size_t>(e.j));
   }
-  if (std::all_of(active.begin(), active.end(), [](std::uint8_t a) { return a != 0; })) active.clear();
   return active;
 }
 
 // Widens the active set in place by the one chosen for the forces now (a
 // particle that has joined stays: letting particles leave again, tried, made
 // the set's edge wander and some relaxations never converge), or puts the
-// chosen one in place when there is none.
+// chosen one in place when there is none. A set of every particle is none
+// (the empty mask: nothing to leave out).
 void widen_active_set(Simulation& sim, const RelaxationParams& p) {
   std::vector<std::uint8_t> active = choose_active_set(sim, p);
   const std::vector<std::uint8_t>& now = sim.active_set();
-  if (!active.empty() && !now.empty()) {
-    for (std::size_t i = 0; i < active.size(); ++i) active[i] |= now[i];
-    if (std::all_of(active.begin(), active.end(), [](std::uint8_t a) { return a != 0; })) active.clear();
-  }
+  for (std::size_t i = 0; i < now.size(); ++i) active[i] |= now[i];
+  if (std::all_of(active.begin(), active.end(), [](std::uint8_t a) { return a != 0; })) active.clear();
   if (active == now) return;
   ParticleState& s = sim.mutable_state();
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -177,6 +177,9 @@ TEST(QuasiStaticInput, StepsAndToleranceMustBePositiveAndOrdered) {
   const std::string scaling = error_of({"protocol.mass_scaling=1"});
   EXPECT_NE(scaling.find("protocol.mass_scaling"), std::string::npos) << scaling;
   EXPECT_NE(scaling.find("true or false"), std::string::npos) << scaling;
+  const std::string active = error_of({"protocol.active_set=\"yes\""});
+  EXPECT_NE(active.find("protocol.active_set"), std::string::npos) << active;
+  EXPECT_NE(active.find("true or false"), std::string::npos) << active;
 }
 
 TEST(QuasiStaticInput, KeysThatDoNotApplyAreUnknownAndTheDwellIsBounded) {
