@@ -259,7 +259,7 @@ TEST(QuasiStatic, AnAggregateHangingOnTheTipLeavesTheCantileverAtRest) {
                                             io::SceneOverride::parse("cantilever.k_c_N_m=0.005"),
                                             io::SceneOverride::parse("hamaker.substrate.A_J=0"),
                                             io::SceneOverride::parse("protocol.final_height_m=1.2e-7")};
-  const afm::Scene scene = io::read_scene(kStudy + "aggregate20.json", o);
+  const afm::Scene scene = io::read_scene(kStudy + "aggregate20_rigid_tip.json", o);
   const afm::ExperimentResult r = run(scene);
   ASSERT_TRUE(r.complete);
   EXPECT_EQ(r.unrelaxed_steps, 0u);

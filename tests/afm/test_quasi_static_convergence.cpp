@@ -175,6 +175,21 @@ TEST(QuasiStaticConvergence, CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
   expect_falls_below(check_b("chain3", {1.0, 0.3, 0.1, 0.03}), 0.03);
 }
 
+// Check b on the deposited 20-particle aggregate on its cantilever
+// (aggregate20.json). The dynamic runs' cantilever is critically damped at
+// f0 = 300 MHz, so its ring-down after the jump (1/omega0 = 0.53 ns) lies in
+// the snap's window; the dynamic jump lags the fold as in chain3. Away from
+// the windows the differences are the cantilever's and the contacts'
+// dashpot forces and that lag, which vanish as v -> 0. Measured
+// (2026-12-25): the approach 3.09, 1.36, 0.588, 0.486 %, the retraction
+// (the tip held on the probe by adhesion) 0.0185, 0.0175, 0.0176, 0.0162 %.
+// The same aggregate under a rigidly held tip with A_tip = 1e-18 J
+// (aggregate20_rigid_tip.json) fails checks b and c: the tip drags its
+// substrate contacts along their Coulomb limits (README).
+TEST(QuasiStaticConvergence, CheckBAggregate20DynamicsApproachTheQuasiStaticCurve) {
+  expect_falls_below(check_b("aggregate20", {1.0, 0.3, 0.1, 0.03}), 0.03);
+}
+
 // A snap's window runs to where the dynamic run makes it (its largest force
 // step after the quasi-static snap): a dynamic curve whose jump comes two
 // rows later than the quasi-static one's differs by nothing outside the
@@ -206,9 +221,13 @@ TEST(QuasiStaticConvergence, ASnapsWindowRunsToTheDynamicJump) {
 // no event by a coarse step (the events are located to min_step_m = step_m / 16).
 TEST(QuasiStaticConvergence, CheckCDimerConvergesInStepAndTolerance) { expect_converged(check_c("dimer")); }
 TEST(QuasiStaticConvergence, CheckCChain3ConvergesInStepAndTolerance) { expect_converged(check_c("chain3")); }
-// The 20-particle aggregate (aggregate20.json) is left to the study: its
-// quasi-static run alone takes about 25 s, its refined run about twice that,
-// and its dynamic run at 0.03 m/s about a minute, beyond this file's budget.
+// The deposited 20-particle aggregate on the instrument's soft cantilever
+// (aggregate20.json: set A physics, the pyramid tip with A_tip = 1e-19 J,
+// k_c = 0.01 N/m): the tip jumps onto the probe, pushes with 0.02 nN and
+// pulls with up to 0.17 nN, loads the aggregate carries elastically through
+// its necks and substrate contacts. Measured (2026-12-25): 0.19 % RMS change,
+// the jump moved by 0.53 of a coarse step.
+TEST(QuasiStaticConvergence, CheckCAggregate20ConvergesInStepAndTolerance) { expect_converged(check_c("aggregate20")); }
 
 namespace {
 
@@ -290,7 +309,7 @@ TEST(QuasiStaticConvergence, MassScalingReachesTheSameEquilibria) {
 // min_step_m; away from them a few force tolerances), chain3 up to its neck
 // rupture. The set must have left particles at rest in some steps (chain3:
 // 94 % of the particle-steps moved), or the comparison would test nothing
-// (the dimer's set is always both particles). Not aggregate20: its curve
+// (the dimer's set is always both particles). Not aggregate20_rigid_tip: its curve
 // follows the relaxation path through friction (check c fails there, and
 // mass scaling moved it onto another branch); the active set, which leaves
 // 0.15 % of its particle-steps out, moves it onto another branch too (RMS

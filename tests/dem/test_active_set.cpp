@@ -22,7 +22,7 @@ namespace {
 // moving for a while so that velocities, dashpots and history springs are
 // all non-zero.
 dem::Simulation moving_aggregate() {
-  const afm::Scene scene = io::read_scene(SOOTFIT_SOURCE_DIR "/data/scenes/study_quasi_static/aggregate20.json");
+  const afm::Scene scene = io::read_scene(SOOTFIT_SOURCE_DIR "/data/scenes/study_quasi_static/aggregate20_rigid_tip.json");
   dem::SimulationSpec spec = scene.dem;
   spec.velocities_m_s.assign(spec.positions_m.size(), Vec3::Zero());
   spec.angular_velocities_rad_s.assign(spec.positions_m.size(), Vec3::Zero());
