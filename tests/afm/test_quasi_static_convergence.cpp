@@ -179,8 +179,9 @@ TEST(QuasiStaticConvergence, CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
 // (aggregate20.json). The dynamic runs' cantilever is critically damped at
 // f0 = 300 MHz, so its ring-down after the jump (1/omega0 = 0.53 ns) lies in
 // the snap's window; the dynamic jump lags the fold as in chain3. Away from
-// the windows the differences are the cantilever's and the contacts'
-// dashpot forces and that lag, which vanish as v -> 0. Measured
+// the windows the differences are the cantilever's dashpot force (3e-13 N
+// at 0.03 m/s), which vanishes as v -> 0, and on the approach the force
+// tolerance of the quasi-static tip (1e-12 N, 0.6 % of the peak). Measured
 // (2026-12-25): the approach 3.09, 1.36, 0.588, 0.486 %, the retraction
 // (the tip held on the probe by adhesion) 0.0185, 0.0175, 0.0176, 0.0162 %.
 // The same aggregate under a rigidly held tip with A_tip = 1e-18 J
