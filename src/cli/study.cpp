@@ -11,6 +11,7 @@
 #include "checks.hpp"
 #include "commands.hpp"
 #include "sootfit/core/errors.hpp"
+#include "sootfit/core/number_text.hpp"
 #include "sootfit/fit/quasi_static_study.hpp"
 #include "sootfit/fit/study.hpp"
 
@@ -88,7 +89,21 @@ int run_pipelines(const PipelineArgs& a) {
   return 0;
 }
 
+// The command line that makes this study again (its report names it).
+std::string quasi_static_command(const QuasiStaticArgs& a, const QuasiStaticArgs& defaults) {
+  std::string c = "sootfit study quasi_static";
+  for (const std::string& s : a.options.scenes) c += " " + s;
+  if (a.out_dir != defaults.out_dir) c += " -o " + a.out_dir;
+  if (a.options.speeds_m_s != defaults.options.speeds_m_s) {
+    c += " --speeds";
+    for (std::size_t k = 0; k < a.options.speeds_m_s.size(); ++k) c += (k ? "," : " ") + number_text(a.options.speeds_m_s[k]);
+  }
+  if (a.options.settle_s != defaults.options.settle_s) c += " --settle-s " + number_text(a.options.settle_s);
+  return c;
+}
+
 int run_quasi_static(QuasiStaticArgs& a) {
+  a.options.command = quasi_static_command(a, QuasiStaticArgs{});
   if (a.options.scenes.empty()) {
     for (const char* name : {"dimer", "chain3", "aggregate20"})
       a.options.scenes.push_back("data/scenes/study_quasi_static/" + std::string(name) + ".json");

@@ -429,7 +429,7 @@ std::string quasi_static_study_markdown(const QuasiStaticStudy& study) {
   const QuasiStaticStudyOptions& opt = study.options;
   std::ostringstream o;
   o << "# The quasi-static protocol: validation checks b and c\n\n"
-    << "Made by `sootfit study quasi_static` (" << num(study.wall_seconds, 3) << " s of wall time for the whole study).\n\n";
+    << "Made by `" << opt.command << "` (" << num(study.wall_seconds, 3) << " s of wall time for the whole study).\n\n";
   if (!study.complete) o << "**INCOMPLETE: interrupted**\n\n";
   o << "## The scenes\n\n"
     << "| scene | dt (s) | quasi-static rows | relaxation steps | wall (s) | peak force (N) | snaps |\n|---|---|---|---|---|---|---|\n";

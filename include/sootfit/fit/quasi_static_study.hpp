@@ -107,6 +107,7 @@ struct QuasiStaticStudyOptions {
   double shift_tolerance_steps = 1.0;               // event shift, coarse steps
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const std::string&)> log;      // one line per run and progress within a run
+  std::string command = "sootfit study quasi_static";  // how the study was made, for its report
 };
 
 struct QuasiStaticRunInfo {
