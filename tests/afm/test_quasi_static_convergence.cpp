@@ -176,17 +176,18 @@ TEST(QuasiStaticConvergence, CheckBChain3DynamicsApproachTheQuasiStaticCurve) {
 }
 
 // Check b on the deposited 20-particle aggregate on its cantilever
-// (aggregate20.json). The dynamic runs' cantilever is critically damped at
-// f0 = 300 MHz, so its ring-down after the jump (1/omega0 = 0.53 ns) lies in
-// the snap's window; the dynamic jump lags the fold as in chain3. Away from
-// the windows the differences are the cantilever's dashpot force (3e-13 N
-// at 0.03 m/s), which vanishes as v -> 0, and on the approach the force
-// tolerance of the quasi-static tip (1e-12 N, 0.6 % of the peak). Measured
-// (2026-12-25): the approach 3.09, 1.36, 0.588, 0.486 %, the retraction
-// (the tip held on the probe by adhesion) 0.0185, 0.0175, 0.0176, 0.0162 %.
-// The same aggregate under a rigidly held tip with A_tip = 1e-18 J
-// (aggregate20_rigid_tip.json) fails checks b and c: the tip drags its
-// substrate contacts along their Coulomb limits (README).
+// (aggregate20.json: set A physics, the published pyramid tip, k_c = 0.01
+// N/m). The dynamic runs' cantilever is critically damped at f0 = 300 MHz,
+// so its ring-down after the jump (1/omega0 = 0.53 ns) lies in the snap's
+// window; the dynamic jump lags the fold as in chain3. Measured
+// (2026-12-25): the approach 3.48, 1.59, 0.796, 0.511 %, the retraction
+// 0.484, 0.465, 0.459, 0.456 %. Both fall to a floor of 0.46 %: after the
+// jump the tip rests 77 pm higher in the quasi-static run than in the
+// dynamic ones (a rest state that follows the snap's path, as in chain3),
+// k_c x 77 pm = 7.7e-13 N. The dynamic run at 0.03 m/s is about 25 s.
+// The same aggregate under a rigidly held tip (aggregate20_rigid_tip.json)
+// fails checks b and c: the tip drags its substrate contacts along their
+// Coulomb limits (README).
 TEST(QuasiStaticConvergence, CheckBAggregate20DynamicsApproachTheQuasiStaticCurve) {
   expect_falls_below(check_b("aggregate20", {1.0, 0.3, 0.1, 0.03}), 0.03);
 }
@@ -223,11 +224,11 @@ TEST(QuasiStaticConvergence, ASnapsWindowRunsToTheDynamicJump) {
 TEST(QuasiStaticConvergence, CheckCDimerConvergesInStepAndTolerance) { expect_converged(check_c("dimer")); }
 TEST(QuasiStaticConvergence, CheckCChain3ConvergesInStepAndTolerance) { expect_converged(check_c("chain3")); }
 // The deposited 20-particle aggregate on the instrument's soft cantilever
-// (aggregate20.json: set A physics, the pyramid tip with A_tip = 1e-19 J,
-// k_c = 0.01 N/m): the tip jumps onto the probe, pushes with 0.02 nN and
-// pulls with up to 0.17 nN, loads the aggregate carries elastically through
-// its necks and substrate contacts. Measured (2026-12-25): 0.19 % RMS change,
-// the jump moved by 0.53 of a coarse step.
+// (aggregate20.json: set A physics, the published pyramid tip, k_c = 0.01
+// N/m): the tip jumps onto the probe, pushes with 0.02 nN and pulls with up
+// to 0.17 nN, loads the aggregate carries through its necks and substrate
+// contacts. Measured (2026-12-25): 0.194 % RMS change, the jump moved by half
+// a coarse step.
 TEST(QuasiStaticConvergence, CheckCAggregate20ConvergesInStepAndTolerance) { expect_converged(check_c("aggregate20")); }
 
 namespace {
