@@ -75,7 +75,6 @@ class QuasiStaticRun {
     relax_.max_steps = path_.max_relax_steps;
     relax_.mass_scaling = path_.mass_scaling;
     relax_.active_set = path_.active_set;
-    relax_.active_set = path_.active_set;
     relax_.settle = [this]() { return tip_.settle_if_free(sim_.state()) || settle_tip_cluster(); };
     const dem::SimulationSpec& spec = scene.dem;
     reach_.radius_m = spec.particles.radius_m;

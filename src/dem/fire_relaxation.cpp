@@ -157,12 +157,6 @@ void widen_active_set(Simulation& sim, const RelaxationParams& p) {
   sim.set_active_set(std::move(active));
 }
 
-std::uint64_t moving_particles(const Simulation& sim) {
-  const std::vector<std::uint8_t>& active = sim.active_set();
-  if (active.empty()) return sim.state().size();
-  return static_cast<std::uint64_t>(std::count(active.begin(), active.end(), std::uint8_t{1}));
-}
-
 }  // namespace
 
 ForceResidual force_residual(Simulation& sim) {
@@ -235,7 +229,7 @@ RelaxationResult relax(Simulation& sim, const RelaxationParams& p, const std::at
     sim.set_dt_s(dt);
     sim.step();
     ++result.steps;
-    result.particle_steps += moving_particles(sim);
+    result.particle_steps += sim.moving_particles();
     free = sim.free_coordinates();
     const StepSums sums = step_sums(s, free, sim.active_set());
     if (sums.power > 0.0) {

@@ -1,5 +1,6 @@
 #include "sootfit/dem/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -140,6 +141,7 @@ void Simulation::set_active_set(std::vector<std::uint8_t> active) {
     throw std::invalid_argument("the active set must mark every particle");
   }
   active_ = std::move(active);
+  moving_ = static_cast<std::size_t>(std::count_if(active_.begin(), active_.end(), [](std::uint8_t a) { return a != 0; }));
   if (!active_.empty()) evaluate_frozen_part();
   compute_forces(0.0);
 }

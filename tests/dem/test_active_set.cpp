@@ -67,6 +67,15 @@ void expect_same_forces(const dem::ParticleState& a, const dem::ParticleState& b
   }
 }
 
+// The forces with the set standing (its kept part and all), taken again at
+// the present state, against a full evaluation at the same state.
+void expect_forces_whole(dem::Simulation& sim) {
+  sim.refresh_forces();
+  const dem::ParticleState with_set = sim.state();
+  sim.set_active_set({});
+  expect_same_forces(sim.state(), with_set);
+}
+
 }  // namespace
 
 TEST(ActiveSet, FrozenAndActivePartsAddUpToTheWholeForce) {
@@ -96,13 +105,9 @@ TEST(ActiveSet, RestingParticlesStayPutAndTheirForcesStayWhole) {
     }
   }
   EXPECT_TRUE(moved) << "the active particles should have moved";
-  // The forces after those steps, kept part and all, against a full
-  // evaluation at the same state (the step's own evaluation saw the
-  // velocities of the half step, so both are taken again here).
-  sim.refresh_forces();
-  const dem::ParticleState with_set = sim.state();
-  sim.set_active_set({});
-  expect_same_forces(sim.state(), with_set);
+  // The forces after those steps (the step's own evaluation saw the
+  // velocities of the half step, so they are taken again).
+  expect_forces_whole(sim);
 }
 
 // A resting particle moved from outside (as the tip's hanging cluster is
@@ -112,10 +117,7 @@ TEST(ActiveSet, ARestingParticleMovedFromOutsideIsEvaluatedAgain) {
   const std::vector<std::uint8_t> active = every_third(sim);
   sim.set_active_set(active);
   sim.mutable_state().x[1].z() += 0.2e-9;  // particle 1 rests
-  sim.refresh_forces();
-  const dem::ParticleState with_set = sim.state();
-  sim.set_active_set({});
-  expect_same_forces(sim.state(), with_set);
+  expect_forces_whole(sim);
 }
 
 TEST(ActiveSet, AMaskOfTheWrongLengthIsRefused) {

@@ -58,6 +58,8 @@ class Simulation {
   // term is evaluated.
   void set_active_set(std::vector<std::uint8_t> active);
   const std::vector<std::uint8_t>& active_set() const { return active_; }
+  // How many particles move: all without an active set, else those marked.
+  std::size_t moving_particles() const { return active_.empty() ? state_.size() : moving_; }
   // While held, necks at or above E_crit are kept (the quasi-static trials:
   // a neck breaks where its equilibrium energy reaches E_crit, not where a
   // relaxation path overshoots it); necks_overstressed() says whether any is.
@@ -129,6 +131,7 @@ class Simulation {
   TimeStepEstimate estimate_;
   InertiaScaling scaling_;
   std::vector<std::uint8_t> active_;     // empty: every particle moves
+  std::size_t moving_ = 0;               // particles marked in active_
   std::vector<Vec3> frozen_f_, frozen_tau_;  // the frozen part's forces and torques ...
   std::vector<Vec3> frozen_x_;               // ... at these positions
   bool ruptures_held_ = false;
