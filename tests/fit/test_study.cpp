@@ -295,3 +295,16 @@ TEST(StudyQuasiStatic, CurveErrorLeavesOutTheSamplesNearASnap) {
   const fit::CurveError away = fit::curve_error(axis, ref, {0, 1.1, 1.1000001, 2}, {0, 0, 1, 1}, {1.0, 1.1}, 0.1);
   EXPECT_NEAR(away.max_rel, 0.0, 1e-6);
 }
+
+// `sootfit study quasi_static` names in its report the command that made it:
+// the scenes, the folder and the speeds given (the defaults stay implicit).
+TEST(StudyQuasiStatic, TheReportNamesTheCommandThatMadeIt) {
+  const sootfit::test::ScratchDir scratch("study_quasi_static_cli");
+  const std::string scene = std::string(SOOTFIT_SOURCE_DIR) + "/data/scenes/study_quasi_static/dimer.json";
+  const fs::path out = scratch.path() / "one_speed";
+  const RunResult r = run_sootfit({"study", "quasi_static", scene, "-o", out.string(), "--speeds", "1", "-q"}, scratch.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string expected =
+      "Made by `sootfit study quasi_static " + scene + " -o " + out.string() + " --speeds 1` (";
+  EXPECT_NE(slurp(out / "study.md").find(expected), std::string::npos) << slurp(out / "study.md").substr(0, 400);
+}
